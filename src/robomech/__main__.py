@@ -1,0 +1,3 @@
+from robomech.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,42 @@
+"""Registered benchmarks, run by ``robomech bench`` (and ``python benchmarks/run.py``).
+
+Each module listed in :data:`BENCHMARK_MODULES` defines ``BENCHMARKS``: a dict of
+name -> callable ``(quick: bool) -> list[Comparison]``. Benchmarks never fail on speed;
+they print same-run ratios against a named peer.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+BENCHMARK_MODULES = ("bench_core",)
+
+
+def _collect() -> dict:
+    out = {}
+    for m in BENCHMARK_MODULES:
+        mod = importlib.import_module(f"robomech.benchmarks.{m}")
+        out.update(mod.BENCHMARKS)
+    return out
+
+
+def run_benchmarks(only=None, quick: bool = False, list_only: bool = False):
+    from robomech.cli_common import Output
+    from robomech.core.errors import ConfigError
+    from robomech.core.provenance import provenance
+
+    benches = _collect()
+    if only:
+        unknown = [n for n in only if n not in benches]
+        if unknown:
+            raise ConfigError("--only", ",".join(unknown), "", f"unknown benchmark; known: {', '.join(sorted(benches))}")
+        benches = {k: v for k, v in benches.items() if k in only}
+    if list_only:
+        return Output({"benchmarks": sorted(benches)}, "\n".join(sorted(benches)))
+    results = []
+    lines = []
+    for name, fn in benches.items():
+        for comp in fn(quick):
+            results.append(comp.to_dict())
+            lines.append(comp.line())
+    return Output({"benchmarks": results, "quick": quick, "provenance": provenance()}, "\n".join(lines))

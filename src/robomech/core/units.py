@@ -1,0 +1,76 @@
+"""Units at the edges.
+
+Inside robomech everything is SI and radians. Configs and CLI arguments may write a
+quantity with a unit (``"30 deg"``, ``"300 mm"``, ``"84 oz*in"``); :func:`parse_quantity`
+turns it into the SI float. A bare number is taken to be in SI already.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+from robomech.core.errors import ConfigError
+
+# factor to SI, and the SI dimension the unit measures
+_UNITS: dict[str, tuple[float, str]] = {
+    "rad": (1.0, "angle"), "deg": (math.pi / 180.0, "angle"), "°": (math.pi / 180.0, "angle"),
+    "m": (1.0, "length"), "mm": (1e-3, "length"), "cm": (1e-2, "length"), "km": (1e3, "length"),
+    "kg": (1.0, "mass"), "g": (1e-3, "mass"),
+    "s": (1.0, "time"), "ms": (1e-3, "time"),
+    "N": (1.0, "force"), "N*m": (1.0, "torque"), "Nm": (1.0, "torque"), "oz*in": (0.00706155183333, "torque"),
+    "rad/s": (1.0, "angular_velocity"), "rpm": (2 * math.pi / 60.0, "angular_velocity"),
+    "V": (1.0, "voltage"), "A": (1.0, "current"), "mA": (1e-3, "current"), "ohm": (1.0, "resistance"),
+    "Hz": (1.0, "frequency"), "kHz": (1e3, "frequency"),
+    "kg*m^2": (1.0, "inertia"),
+}
+
+SI_UNIT = {"angle": "rad", "length": "m", "mass": "kg", "time": "s", "force": "N", "torque": "N*m",
+           "angular_velocity": "rad/s", "voltage": "V", "current": "A", "resistance": "ohm",
+           "frequency": "Hz", "inertia": "kg*m^2"}
+
+_QTY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*([^\d\s].*?)?\s*$")
+
+DEG = math.pi / 180.0
+
+
+def deg(x):
+    """Degrees to radians (for the edges: presets, printed thesis values)."""
+    return x * DEG
+
+
+def parse_quantity(value, dimension: str, path: str = "value") -> float:
+    """Return ``value`` in SI units of ``dimension``.
+
+    ``value`` is a number (already SI) or a string ``"<number> <unit>"``. The unit must
+    measure ``dimension``; anything else raises :class:`ConfigError` naming ``path``.
+    """
+    if isinstance(value, bool):
+        raise ConfigError(path, value, "", f"must be a number (a {dimension}), not a boolean")
+    if isinstance(value, (int, float)):
+        x = float(value)
+    elif isinstance(value, str):
+        m = _QTY.match(value)
+        if not m:
+            raise ConfigError(path, repr(value), "", f"not a {dimension}: write a number with an optional unit, e.g. '30 deg'")
+        x = float(m.group(1))
+        unit = (m.group(2) or "").strip()
+        if unit:
+            if unit not in _UNITS:
+                raise ConfigError(path, repr(value), "", f"unknown unit {unit!r}; known: {', '.join(sorted(u for u, (_, d) in _UNITS.items() if d == dimension))}")
+            factor, dim = _UNITS[unit]
+            if dim != dimension:
+                raise ConfigError(path, repr(value), "", f"unit {unit!r} measures {dim}, expected {dimension} ({SI_UNIT[dimension]})")
+            x *= factor
+    else:
+        raise ConfigError(path, repr(value), "", f"must be a number or a string with a unit (a {dimension})")
+    if not math.isfinite(x):
+        raise ConfigError(path, x, SI_UNIT.get(dimension, ""), "must be finite")
+    return x
+
+
+def check_angle_magnitude(x: float, path: str) -> float:
+    """Reject a unitless angle that looks like degrees (|x| > 2 pi)."""
+    if abs(x) > 2 * math.pi + 1e-12:
+        raise ConfigError(path, x, "rad", "larger than 2*pi: looks like degrees; write it as e.g. '30 deg'")
+    return x

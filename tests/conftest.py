@@ -1,0 +1,12 @@
+import os
+
+import numpy as np
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+@pytest.fixture
+def rng():
+    """A seeded generator: tests are reproducible."""
+    return np.random.default_rng(12345)

@@ -1,0 +1,61 @@
+"""CLI contract: --help everywhere, --json is one document, exit codes 0/2/1."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from robomech.cli import GROUPS, main
+
+
+def run(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "robomech", *args], capture_output=True, text=True, timeout=120, **kw)
+
+
+@pytest.mark.parametrize("group", ["reproduce", "bench", *GROUPS])
+def test_help_for_every_group(group, capsys):
+    with pytest.raises(SystemExit) as e:
+        main([group, "--help"])
+    assert e.value.code == 0
+    assert "usage: robomech" in capsys.readouterr().out
+
+
+def test_bad_input_exit_2_one_line_no_traceback():
+    r = run("reproduce", "--only", "no_such_study", "--list")
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    assert r.stderr.strip().count("\n") == 0 and "unknown study" in r.stderr
+
+
+def test_bad_seed_exit_2():
+    r = run("reproduce", "--seed", "-3", "--list")
+    assert r.returncode == 2 and "seed" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_list_json_is_one_document():
+    r = run("reproduce", "--list", "--json")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert len(doc["studies"]) >= 7
+
+
+def test_internal_error_exit_1(monkeypatch, capsys):
+    import robomech.cli as cli
+
+    def boom(args):
+        raise ZeroDivisionError("kaboom")
+
+    monkeypatch.setattr(cli, "_cmd_reproduce", boom)
+    monkeypatch.delenv("ROBOMECH_DEBUG", raising=False)
+    assert cli.main(["reproduce", "--list"]) == 1
+    err = capsys.readouterr().err
+    assert "internal error" in err and "Traceback" not in err
+
+
+def test_bench_quick_json():
+    r = run("bench", "--quick", "--json", "--only", "numjac")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    b = doc["benchmarks"][0]
+    assert b["robomech_s"] > 0 and b["peer_s"] > 0 and b["speedup_vs_peer"] > 0
