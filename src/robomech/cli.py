@@ -28,12 +28,17 @@ import sys
 
 from robomech import __version__
 
-#: group -> (module providing register(), one-line help)
-GROUPS: dict[str, tuple[str, str]] = {
-    "puspu": ("robomech.synthesis.cli", "3PU*S-PU hybrid manipulator analysis (thesis 3.2-3.4, 3.6)"),
-    "optimize": ("robomech.synthesis.optimize_cli", "design optimisation of the 3PU*S-PU (thesis 3.4.2, 3.5)"),
-    "balance": ("robomech.balancing.cli", "dynamic balancing of linkages and the grasper (thesis chapter 4)"),
-    "control": ("robomech.control.cli", "adaptive control of serial arms under payload change (thesis chapter 5)"),
+#: group -> (modules providing register(subparsers), one-line help). Each module adds its
+#: own commands to the group; a module that is not present in this build is skipped.
+GROUPS: dict[str, tuple[tuple[str, ...], str]] = {
+    "puspu": (("robomech.synthesis.cli", "robomech.synthesis.dynamics_cli", "robomech.synthesis.sweep_cli"),
+              "3PU*S-PU hybrid manipulator analysis (thesis 3.2-3.4, 3.6)"),
+    "optimize": (("robomech.synthesis.optimize_cli",),
+                 "design optimisation of the 3PU*S-PU (thesis 3.4.2, 3.5)"),
+    "balance": (("robomech.balancing.cli", "robomech.balancing.grasper_cli"),
+                "dynamic balancing of linkages and the grasper (thesis chapter 4)"),
+    "control": (("robomech.control.cli", "robomech.control.rig_cli", "robomech.control.sweep_cli"),
+                "adaptive control of serial arms under payload change (thesis chapter 5)"),
 }
 
 
@@ -77,20 +82,24 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_bench)
 
     wanted = _first_positional(argv or [])
-    for group, (module, help_) in GROUPS.items():
+    for group, (modules, help_) in GROUPS.items():
         gp = sub.add_parser(group, help=help_, description=help_)
         gsub = gp.add_subparsers(dest="command", metavar="COMMAND")
         gsub.required = True
         if group == wanted:
-            try:
-                mod = importlib.import_module(module)
-            except ModuleNotFoundError as exc:
-                if exc.name != module:
-                    raise
+            found = 0
+            for module in modules:
+                try:
+                    mod = importlib.import_module(module)
+                except ModuleNotFoundError as exc:
+                    if exc.name != module:
+                        raise
+                    continue
+                mod.register(gsub)
+                found += 1
+            if not found:
                 gp.set_defaults(func=lambda a, g=group: cli_common.no_commands(g))
                 gsub.required = False
-            else:
-                mod.register(gsub)
     return parser
 
 

@@ -1,20 +1,23 @@
 """Registered benchmarks, run by ``robomech bench`` (and ``python benchmarks/run.py``).
 
-Each module listed in :data:`BENCHMARK_MODULES` defines ``BENCHMARKS``: a dict of
-name -> callable ``(quick: bool) -> list[Comparison]``. Benchmarks never fail on speed;
+Every module ``bench_*.py`` of this package defines ``BENCHMARKS``: a dict of
+name -> callable ``(quick: bool) -> list[Comparison]`` (found automatically). Benchmarks never fail on speed;
 they print same-run ratios against a named peer.
 """
 
 from __future__ import annotations
 
 import importlib
+import pkgutil
 
-BENCHMARK_MODULES = ("bench_core",)
+
+def _modules() -> list[str]:
+    return sorted(m.name for m in pkgutil.iter_modules(__path__) if m.name.startswith("bench_"))
 
 
 def _collect() -> dict:
     out = {}
-    for m in BENCHMARK_MODULES:
+    for m in _modules():
         mod = importlib.import_module(f"robomech.benchmarks.{m}")
         out.update(mod.BENCHMARKS)
     return out
