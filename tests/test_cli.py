@@ -59,3 +59,33 @@ def test_bench_quick_json():
     doc = json.loads(r.stdout)
     b = doc["benchmarks"][0]
     assert b["robomech_s"] > 0 and b["peer_s"] > 0 and b["speedup_vs_peer"] > 0
+
+
+HOSTILE = {
+    "unknown_key": ("quick: true\nsede: 3\n", "unknown key; did you mean 'seed'"),
+    "duplicate_key": ("seed: 1\nseed: 2\n", "duplicate key"),
+    "python_tag": ("seed: !!python/object/apply:os.getcwd []\n", "unsupported YAML tag"),
+    "wrong_type": ("quick: {a: 1}\n", "quick"),
+    "nan": ("seed: .nan\n", "must be finite"),
+    "negative_seed": ("seed: -4\n", "seed"),
+    "not_yaml": ("seed: [1, 2\n", "invalid YAML"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(HOSTILE))
+def test_hostile_config_exit_2_one_line(case, tmp_path):
+    text, expect = HOSTILE[case]
+    cfg = tmp_path / "c.yaml"
+    cfg.write_text(text)
+    r = run("reproduce", "--config", str(cfg), "--list")
+    assert r.returncode == 2, (r.stdout, r.stderr)
+    assert "Traceback" not in r.stderr and r.stderr.strip().count("\n") == 0
+    assert expect in r.stderr and str(cfg) in r.stderr
+
+
+def test_config_applies(tmp_path):
+    cfg = tmp_path / "c.json"
+    cfg.write_text('{"only": ["control_rig"], "seed": 3}')
+    r = run("reproduce", "--config", str(cfg), "--list", "--json")
+    assert r.returncode == 0, r.stderr
+    assert [s["name"] for s in json.loads(r.stdout)["studies"]] == ["control_rig"]

@@ -68,7 +68,8 @@ def build_parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     p.add_argument("--quick", action="store_true", help="reduced sample sizes (under 2 minutes)")
     p.add_argument("--only", nargs="+", metavar="STUDY", help="run only these studies (see --list)")
     p.add_argument("--list", action="store_true", help="list the studies and their claim counts, then exit")
-    cli_common.add_seed(p)
+    p.add_argument("--config", metavar="FILE", help="YAML/JSON with keys quick, only, seed (command-line flags win)")
+    cli_common.add_seed(p, default=None)
     cli_common.add_json(p)
     p.set_defaults(func=_cmd_reproduce)
 
@@ -110,16 +111,26 @@ def _cmd_reproduce(args) -> "object":
     from robomech.report.reproduce import run_studies, write_report
     from robomech.studies import load_studies
 
+    from robomech.report.reproduce import ReproduceConfig
+
+    cfg = ReproduceConfig()
+    if args.config:
+        from robomech.core.config import load_config
+
+        cfg = load_config(args.config, ReproduceConfig)
+    only = args.only or cfg.only or None
+    quick = args.quick or cfg.quick
+    seed = cfg.seed if args.seed is None else args.seed
     if args.list:
-        studies = load_studies(args.only)
+        studies = load_studies(only)
         data = {"studies": [{"name": s.name, "title": s.title, "claims": len(s.claims),
                              "implemented": s.run is not None} for s in studies]}
         text = "\n".join(f"{s.name:<24} {len(s.claims):3d} claims  {'implemented' if s.run else 'not implemented'}  {s.title}"
                          for s in studies)
         return Output(data, text)
     out = Path(args.out)
-    records = run_studies(out, quick=args.quick, only=args.only, seed=args.seed)
-    summary = write_report(out, records, quick=args.quick, seed=args.seed)
+    records = run_studies(out, quick=quick, only=only, seed=seed)
+    summary = write_report(out, records, quick=quick, seed=seed)
     data = {"out": str(out), "index": str(out / "index.html"), "results": str(out / "results.json"),
             "claims_csv": str(out / "claims.csv"), "summary": summary}
     by = summary["by_status"]

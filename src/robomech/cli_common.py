@@ -68,8 +68,9 @@ def add_out(p: argparse.ArgumentParser, default: str | None = None) -> None:
                    help="folder for result files" + (f" (default: {default})" if default else ""))
 
 
-def add_seed(p: argparse.ArgumentParser, default: int = 0) -> None:
-    p.add_argument("--seed", type=seed_arg, default=default, help=f"random seed, a non-negative integer (default {default})")
+def add_seed(p: argparse.ArgumentParser, default: int | None = 0) -> None:
+    extra = f" (default {default})" if default is not None else ""
+    p.add_argument("--seed", type=seed_arg, default=default, help=f"random seed, a non-negative integer{extra}")
 
 
 def seed_arg(text: str) -> int:

@@ -107,7 +107,7 @@ def _check_tree(data: Any, source: str) -> None:
         if level > MAX_DEPTH:
             raise ConfigError(source, None, "", f"nested deeper than {MAX_DEPTH} levels")
         if isinstance(obj, float) and not math.isfinite(obj):
-            raise ConfigError(path or "<root>", obj, "", "must be finite (NaN/Inf are not allowed)")
+            raise ConfigError(f"{source}: {path or '<root>'}", obj, "", "must be finite (NaN/Inf are not allowed)")
         if isinstance(obj, dict):
             stack.extend((v, f"{path}.{k}" if path else str(k), level + 1) for k, v in obj.items())
         elif isinstance(obj, list):

@@ -19,9 +19,18 @@ import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from robomech.core.config import Seed, StrictModel
 from robomech.core.provenance import provenance
 from robomech.core.results import write_csv, write_results
 from robomech.studies import ClaimResult, Study, StudyContext, StudyOutput, load_studies
+
+
+class ReproduceConfig(StrictModel):
+    """Optional config of ``robomech reproduce --config FILE``."""
+
+    quick: bool = False
+    only: list[str] = []
+    seed: Seed = 0
 
 
 @dataclass
