@@ -20,7 +20,7 @@ def claims_overview(records, out_stem: Path) -> list[Path]:
 
     names = [r.study.name for r in records]
     counts = np.array([[sum(1 for _, res in r.claims if res.status == s) for s in STATUSES] for r in records])
-    fig, ax = plt.subplots(figsize=(8, 0.5 + 0.45 * max(len(names), 1)))
+    fig, ax = plt.subplots(figsize=(9, 0.8 + 0.45 * max(len(names), 1)))
     left = np.zeros(len(names))
     for j, s in enumerate(STATUSES):
         ax.barh(names, counts[:, j], left=left, color=_COLORS[s], label=s)
@@ -28,5 +28,5 @@ def claims_overview(records, out_stem: Path) -> list[Path]:
     ax.invert_yaxis()
     ax.set_xlabel("number of thesis claims")
     ax.set_title("Thesis claims by status")
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
     return save_figure(fig, out_stem)
