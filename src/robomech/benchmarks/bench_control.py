@@ -1,0 +1,161 @@
+"""Control benchmarks: the batched RK4 simulator against per-step Python loops over Pinocchio and MuJoCo.
+
+Work (full): 1,000 scenarios x 60 s at 1 kHz of the 3-DOF preset under PID (6e7 scenario-steps),
+and the same batch under MRAC and the hybrid (their cost relative to PID). The peers step one
+scenario at a time from Python (the way one drives them with a custom controller): a Pinocchio
+``aba`` + RK4 loop and a MuJoCo ``mj_step`` (RK4) loop, each with the same PID in NumPy-free Python
+floats. A full peer run would take minutes, so the peers are timed on a reduced number of steps
+and scaled linearly to the full work (stated in the line).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from robomech.core.bench import Comparison, median_time
+
+TARGET_S = 2.0
+
+
+def _batch(n_scen: int, family: str):
+    from robomech.control.plants import preset
+    from robomech.control.references import Step
+    from robomech.control.simulate import Scenario
+    from robomech.control.tuning import build
+
+    nominal = preset("thesis-3dof")
+    gains = {"kp": 3.0, "ki": 1.0, "kd": 3.0, "gamma": 1.0, "F": 1.0}
+    from robomech.control.tuning import FAMILIES
+
+    ctrl = build(family, {k: gains[k] for k in FAMILIES[family]}, nominal, 30.0)
+    pays = np.linspace(0.0, 15.0, n_scen)
+    return [Scenario(nominal.with_payload(float(m)), ctrl, Step([1.0, 0.5, 0.25])) for m in pays]
+
+
+def _robomech(n_scen, t_end, family):
+    from robomech.control.simulate import simulate
+
+    scen = _batch(n_scen, family)
+
+    def fn():
+        simulate(scen, t_end=t_end, dt=1e-3, record_every=1000, check_step=False)
+
+    return fn
+
+
+def _pid_torque(kp, ki, kd, r, q, qd, integ):
+    return [kp[i] * (r[i] - q[i]) + ki[i] * integ[i] - kd[i] * qd[i] for i in range(3)]
+
+
+def _pinocchio_loop(steps: int):
+    import pinocchio as pin
+
+    from robomech.control.plants import preset, to_pinocchio
+
+    arm = preset("thesis-3dof", payload=5.0)
+    model = to_pinocchio(arm)
+    data = model.createData()
+    m = np.diag(preset("thesis-3dof").mass_matrix(np.zeros(3)))
+    kp, ki, kd = (m * 3.0).tolist(), (m * 1.0).tolist(), (m * 3.0).tolist()
+    r = [1.0, 0.5, 0.25]
+    dt = 1e-3
+
+    def f(x):
+        q, qd, integ = x[0:3], x[3:6], x[6:9]
+        tau = _pid_torque(kp, ki, kd, r, q, qd, integ)
+        tau = [min(30.0, max(-30.0, t)) for t in tau]
+        qdd = pin.aba(model, data, np.array(q), np.array(qd), np.array(tau))
+        return np.concatenate([qd, qdd, np.array(r) - q])
+
+    def fn():
+        x = np.zeros(9)
+        for _ in range(steps):
+            k1 = f(x)
+            k2 = f(x + 0.5 * dt * k1)
+            k3 = f(x + 0.5 * dt * k2)
+            k4 = f(x + dt * k3)
+            x = x + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return x
+
+    return fn
+
+
+def _mujoco_loop(steps: int):
+    import mujoco
+
+    from robomech.control.plants import preset, to_mjcf
+
+    arm = preset("thesis-3dof", payload=5.0)
+    model = mujoco.MjModel.from_xml_string(to_mjcf(arm, timestep=1e-3))
+    data = mujoco.MjData(model)
+    m = np.diag(preset("thesis-3dof").mass_matrix(np.zeros(3)))
+    kp, ki, kd = (m * 3.0).tolist(), (m * 1.0).tolist(), (m * 3.0).tolist()
+    r = [1.0, 0.5, 0.25]
+
+    def fn():
+        mujoco.mj_resetData(model, data)
+        integ = [0.0, 0.0, 0.0]
+        for _ in range(steps):
+            q = data.qpos.tolist()
+            qd = data.qvel.tolist()
+            tau = _pid_torque(kp, ki, kd, r, q, qd, integ)
+            data.ctrl[:] = [min(30.0, max(-30.0, t)) for t in tau]
+            for i in range(3):
+                integ[i] += 1e-3 * (r[i] - q[i])
+            mujoco.mj_step(model, data)
+
+    return fn
+
+
+def bench_pid_batch(quick: bool) -> list[Comparison]:
+    """1,000 x 60 s x 1 kHz 3-DOF PID (quick: 100 x 6 s) against scaled Pinocchio and MuJoCo loops."""
+    n_scen, t_end = (100, 6.0) if quick else (1000, 60.0)
+    total_steps = n_scen * int(round(t_end / 1e-3))
+    fn = _robomech(n_scen, t_end, "pid")
+    _robomech(2, 0.01, "pid")()  # compile / load the cache outside the timing
+    t_rob = median_time(fn, repeats=1 if not quick else 3, warmup=0)
+    out = []
+    peer_steps = 2000 if quick else 10000
+    work = f"{n_scen} scenarios x {t_end:g} s at 1 kHz, 3-DOF, PID, RK4"
+    target = TARGET_S * total_steps / 6e7
+    for name, make in (("Pinocchio aba + RK4, Python loop", _pinocchio_loop),
+                       ("MuJoCo mj_step (RK4), Python loop", _mujoco_loop)):
+        try:
+            peer = make(peer_steps)
+        except ImportError:
+            continue
+        t_peer = median_time(peer, repeats=1, warmup=0) * total_steps / peer_steps
+        out.append(Comparison(f"control_pid_batch[{name.split()[0].lower()}]",
+                              work + f"; peer timed on {peer_steps} steps, scaled x{total_steps / peer_steps:g}",
+                              t_rob, name + " (scaled)", t_peer, target_s=target))
+    if not out:
+        out.append(Comparison("control_pid_batch", work, t_rob, "none (no peer installed)", float("nan"), target))
+    return out
+
+
+def bench_adaptive_cost(quick: bool) -> list[Comparison]:
+    """MRAC and hybrid on the same batch, relative to PID (issue target: at most 2x PID's time)."""
+    n_scen, t_end = (100, 6.0) if quick else (1000, 10.0)
+    pid = _robomech(n_scen, t_end, "pid")
+    _robomech(2, 0.01, "mrac")()
+    _robomech(2, 0.01, "hybrid")()
+    t_pid = median_time(pid, repeats=3 if quick else 1, warmup=0)
+    out = []
+    for fam in ("mrac", "hybrid"):
+        t = median_time(_robomech(n_scen, t_end, fam), repeats=3 if quick else 1, warmup=0)
+        out.append(Comparison(f"control_{fam}_vs_pid", f"{n_scen} x {t_end:g} s, 3-DOF, {fam} (peer: robomech PID)",
+                              t, "robomech PID, same batch", t_pid, target_s=2.0 * t_pid))
+    return out
+
+
+BENCHMARKS = {"control_pid_batch": bench_pid_batch, "control_adaptive_cost": bench_adaptive_cost}
+
+
+if __name__ == "__main__":
+    t0 = time.perf_counter()
+    for name, fn in BENCHMARKS.items():
+        for c in fn(True):
+            print(c.line())
+    print(f"({time.perf_counter() - t0:.1f} s)")

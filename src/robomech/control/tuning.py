@@ -1,0 +1,150 @@
+"""Gain tuning under one protocol for every controller (the fair comparison of thesis 5.4).
+
+Protocol (:func:`tune`): each controller family has a small vector of gains searched in log10
+space by SciPy's ``differential_evolution`` (same seed, population, iterations and bounds for
+every family), minimising the same cost, the normalised ITAE ``sum_j int t |r_j - q_j| dt /
+|step_j|`` of a step response at the **nominal** payload, under the same actuator torque limit.
+Each generation is one batched simulation (``vectorized=True``). A diverged candidate costs
+``1e6``. The tuned gains are then evaluated across all payloads by the caller.
+
+Families and their gains (``m_j`` = diagonal of the nominal ``M(0)``, so that PID torques and the
+acceleration-level gains of the model-based laws are on one scale):
+
+=================  =====================================================================
+``pid``            ``kp, ki, kd``: ``tau = m (kp e + ki int e + kd ed)``
+``mrac``           ``kp, ki, kd, gamma, F``: Horowitz MRAC, outer I-PD law, ``F_p = F m kp``,
+                   ``F_v = F m kd``, compensator zero ``lambda = kp / kd``, ``k_m = k_n = gamma``
+``hybrid``         as ``mrac`` with the PID outer law (Horowitz for 1 DOF, Sadegh for more)
+``improved-mrac``  as ``mrac`` with Sadegh's structure (``Gamma = gamma``)
+``slotine-li``     ``lam, kd, gamma``: ``K_D = m kd``
+``dcal``           ``kp, kd, lam, gamma``: ``K_p = m kp``, ``K_d = m kd``
+``computed-torque`` ``kp, ki, kd`` (true model, the reference ideal)
+=================  =====================================================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from robomech.control.controllers import (DCAL, PID, ComputedTorque, HorowitzMRAC, SadeghMRAC, SlotineLi,
+                                          hybrid)
+from robomech.control.simulate import Scenario, simulate
+from robomech.core.errors import ConfigError
+
+FAMILIES = {
+    "pid": ("kp", "ki", "kd"),
+    "mrac": ("kp", "ki", "kd", "gamma", "F"),
+    "hybrid": ("kp", "ki", "kd", "gamma", "F"),
+    "improved-mrac": ("kp", "ki", "kd", "gamma", "F"),
+    "slotine-li": ("lam", "kd", "gamma"),
+    "dcal": ("kp", "kd", "lam", "gamma"),
+    "computed-torque": ("kp", "ki", "kd"),
+}
+
+#: default log10 search box per gain name
+LOG_BOUNDS = {"kp": (-1.0, 2.0), "ki": (-2.0, 2.0), "kd": (-1.0, 1.5), "gamma": (-2.0, 2.0), "F": (-1.0, 1.0),
+              "lam": (-1.0, 1.5)}
+
+
+def build(family: str, gains: dict, nominal, tau_max=np.inf, robustness=None):
+    """A controller of ``family`` from its (linear, not log) ``gains`` for the nominal arm ``nominal``."""
+    if family not in FAMILIES:
+        raise ConfigError("family", family, "", f"unknown; known: {', '.join(FAMILIES)}")
+    missing = [k for k in FAMILIES[family] if k not in gains]
+    if missing:
+        raise ConfigError(f"gains.{missing[0]}", None, "", f"required by family {family}")
+    n = nominal.n
+    m = np.diag(nominal.mass_matrix(np.zeros(n)))
+    g = gains
+    if family == "pid":
+        return PID(kp=m * g["kp"], ki=m * g["ki"], kd=m * g["kd"], tau_max=tau_max, name="PID")
+    if family == "computed-torque":
+        return ComputedTorque(kp=g["kp"], ki=g["ki"], kd=g["kd"], tau_max=tau_max)
+    if family in ("mrac", "hybrid", "improved-mrac"):
+        common = dict(kp=g["kp"], ki=g["ki"], kd=g["kd"], fp=g["F"] * m * g["kp"], fv=g["F"] * m * g["kd"],
+                      lam=g["kp"] / g["kd"], nominal=nominal, robustness=robustness, tau_max=tau_max)
+        if family == "mrac":
+            return HorowitzMRAC(km=g["gamma"], kn=g["gamma"], name="MRAC", **common)
+        if family == "improved-mrac":
+            return SadeghMRAC(gamma=g["gamma"], name="improved-MRAC", **common)
+        if n == 1:
+            return hybrid(1, km=g["gamma"], kn=g["gamma"], **common)
+        return hybrid(n, gamma=g["gamma"], **common)
+    if family == "slotine-li":
+        return SlotineLi(lam=g["lam"], kd=m * g["kd"], gamma=g["gamma"], nominal=nominal, robustness=robustness,
+                         tau_max=tau_max)
+    return DCAL(kp=m * g["kp"], kd=m * g["kd"], lam=g["lam"], gamma=g["gamma"], nominal=nominal,
+                robustness=robustness, tau_max=tau_max)
+
+
+def itae_cost(res) -> np.ndarray:
+    """Normalised ITAE per scenario; 1e6 for diverged scenarios."""
+    from robomech.control.metrics import itae
+
+    step = np.maximum(np.abs(res.r[:, -1, :] - res.q[:, 0, :]), 1e-3)
+    c = (itae(res.t, res.q, res.r) / step).sum(axis=1)
+    c = np.where(res.diverged | ~np.isfinite(c), 1e6, c)
+    return c
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """Outcome of :func:`tune`: best gains (linear), their cost, evaluations and the protocol."""
+
+    family: str
+    gains: dict
+    cost: float
+    evaluations: int
+    protocol: dict
+
+
+def tune(family: str, nominal, reference, *, t_end: float, tau_max=np.inf, dt: float = 2e-3, seed: int = 0,
+         maxiter: int = 15, popsize: int = 8, bounds: dict | None = None, fixed: dict | None = None) -> TuneResult:
+    """Tune ``family``'s gains on ``nominal`` (one payload) for ``reference`` by differential evolution.
+
+    Parameters
+    ----------
+    family : str
+        A key of :data:`FAMILIES`.
+    nominal : PlanarArm
+        The arm at the nominal payload (also the model the adaptive laws start from).
+    reference : Step or Quintic or Sine
+    t_end, dt : float
+        Simulation horizon and RK4 step of the cost evaluation (s).
+    tau_max : float or array_like
+        The common actuator limit (N m).
+    seed, maxiter, popsize : int
+        Differential-evolution settings (same for every family in a fair comparison).
+    bounds : dict, optional
+        log10 bounds per gain name (defaults :data:`LOG_BOUNDS`).
+    fixed : dict, optional
+        Gains held fixed (linear values), removed from the search.
+    """
+    from scipy.optimize import differential_evolution
+
+    if family not in FAMILIES:
+        raise ConfigError("family", family, "", f"unknown; known: {', '.join(FAMILIES)}")
+    fixed = dict(fixed or {})
+    names = [k for k in FAMILIES[family] if k not in fixed]
+    box = dict(LOG_BOUNDS, **(bounds or {}))
+    lb = [box[k] for k in names]
+    count = [0]
+
+    def cost(X):
+        X = np.atleast_2d(np.asarray(X).T)
+        ctrls = [build(family, dict(fixed, **dict(zip(names, 10.0 ** x))), nominal, tau_max) for x in X]
+        res = simulate([Scenario(nominal, c, reference) for c in ctrls], t_end=t_end, dt=dt, record_every=10,
+                       check_step=False, xmax=1e8, on_divergence="record")
+        count[0] += len(ctrls)
+        return itae_cost(res)
+
+    out = differential_evolution(cost, lb, seed=seed, maxiter=maxiter, popsize=popsize, vectorized=True,
+                                 updating="deferred", polish=False, tol=1e-6)
+    gains = dict(fixed, **{k: float(10.0 ** v) for k, v in zip(names, out.x)})
+    protocol = {"optimiser": "scipy.optimize.differential_evolution", "seed": seed, "maxiter": maxiter,
+                "popsize": popsize, "cost": "normalised ITAE at the nominal payload", "t_end_s": t_end, "dt_s": dt,
+                "tau_max_N_m": np.asarray(tau_max, dtype=float).tolist() if np.all(np.isfinite(tau_max)) else None,
+                "log10_bounds": {k: list(box[k]) for k in names}, "fixed": fixed}
+    return TuneResult(family, gains, float(out.fun), count[0], protocol)
