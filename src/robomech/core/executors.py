@@ -20,6 +20,7 @@ in-process executor.
 
 from __future__ import annotations
 
+import multiprocessing
 import time
 from abc import ABC, abstractmethod
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -119,7 +120,12 @@ class LocalPoolExecutor(Executor):
         if isinstance(workers, bool) or int(workers) < 1:
             raise ConfigError("workers", workers, "", "must be a positive integer")
         self._workers = int(workers)
-        self._pool = ProcessPoolExecutor(max_workers=self._workers)
+        self._pool = self._new_pool()
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        # forkserver, not fork: numba's parallel kernels start an OpenMP runtime, and a
+        # process forked after that dies on its first parallel region
+        return ProcessPoolExecutor(max_workers=self._workers, mp_context=multiprocessing.get_context("forkserver"))
 
     @property
     def n_workers(self) -> int:
@@ -160,7 +166,7 @@ class LocalPoolExecutor(Executor):
                         yield Outcome(i, f.result())
             if broken:
                 self._pool.shutdown(wait=False, cancel_futures=True)
-                self._pool = ProcessPoolExecutor(max_workers=self._workers)
+                self._pool = self._new_pool()
 
     def close(self):
         self._pool.shutdown()
