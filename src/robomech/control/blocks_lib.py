@@ -1,0 +1,673 @@
+"""The blocks of the chapter-5 controllers and the diagrams that assemble them.
+
+Signals are batched ``(B, n)`` (``n`` joints); SI units, radians. Each block's docstring lists its
+ports. The laws are those of :mod:`robomech.control.controllers` (issue 8's direct implementation),
+split into the modules of the thesis's Figs 5.1-5.5:
+
+* :class:`Reference` (desired trajectory ``r, rd, rdd``), :class:`Constant`, :class:`Gain`,
+  :class:`Sum`, :class:`Saturation`, :class:`Integrator`, :class:`UnitDelay`, :class:`Sampled`;
+* :class:`PID` (``form="pid"``: ``u = Kp (r - q) + Ki I + Kd (rd - qd)``; ``form="ipd"``, thesis
+  eq. 5.13: ``u = Ki I - Kp q - Kd qd``; ``dI/dt = r - q + k_aw (u_applied - u)``);
+* :class:`ReferenceModel` (``qdd_m = u_m``, isolated from the plant, 5.2.2);
+* :class:`ModelFollowing` (``e = q - q_m``, ``y = -(ed + lambda e)``, ``tau_fb = -F_p e - F_v ed``);
+* :class:`NonlinearCompensator` (``tau_ff = W(q, qd, v, a) Theta_hat``, Sadegh's bilinear form);
+* :class:`AdaptationLaw` (``dTheta_hat/dt = Gamma W^T y - sigma (Theta_hat - Theta_0)``);
+* :class:`ArmPlant` (the planar arm of :mod:`robomech.control.plants`, payload a per-scenario parameter).
+
+:func:`pid_controller`, :func:`mrac_controller` and :func:`hybrid_controller` assemble the
+controllers (each a :class:`~robomech.control.diagram.Diagram` with inputs ``r, rd, q, qd`` and output
+``tau``); :func:`closed_loop` closes one around a plant.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from robomech.control import _kernels as K  # reference kinds only (REF_STEP, ...)
+from robomech.control.blocks import Block, Port, State, as_batch
+from robomech.control.diagram import DiagramBuilder
+from robomech.control.plants import PlanarArm, n_params
+from robomech.core.errors import ConfigError
+
+
+def _vec(x, n, name, unit, *, nonneg=True, allow_inf=False):
+    a = np.asarray(x, dtype=float)
+    a = np.full(n, float(a)) if a.ndim == 0 else a.reshape(-1)
+    if a.size != n:
+        raise ConfigError(name, a.size, "entries", f"must be a scalar or have {n} entries")
+    for i, v in enumerate(a):
+        if np.isnan(v) or (np.isinf(v) and not allow_inf):
+            raise ConfigError(f"{name}[{i}]", float(v), unit, "must be finite")
+        if nonneg and v < 0:
+            raise ConfigError(f"{name}[{i}]", float(v), unit, "must be non-negative")
+    a.setflags(write=False)
+    return a
+
+
+def _B(s: State) -> int:
+    return s.c.shape[0]
+
+
+# Batched numba kernels of the planar arm written from the formulas of robomech.control.plants
+# (absolute angles phi = cumsum(q); M = T^T [A_jk cos(phi_j - phi_k)] T, ...): an implementation
+# independent of issue 8's simulator kernels, so that agreement between the two engines is a check.
+@nb.njit(cache=True)
+def _mass_bias(n, th, grav, ceps, q, qd, v, M, h):
+    na = n * (n + 1) // 2
+    phi = np.empty(n)
+    phid = np.empty(n)
+    va = np.empty(n)
+    s0 = s1 = s2 = 0.0
+    for i in range(n):
+        s0 += q[i]
+        s1 += qd[i]
+        s2 += v[i]
+        phi[i], phid[i], va[i] = s0, s1, s2
+    habs = np.empty(n)
+    for j in range(n):
+        habs[j] = grav * th[na + j] * np.cos(phi[j])
+    Mabs = np.empty((n, n))
+    col = 0
+    for j in range(n):
+        for k in range(j, n):
+            A = th[col]
+            col += 1
+            if j == k:
+                Mabs[j, j] = A
+            else:
+                d = phi[j] - phi[k]
+                Mabs[j, k] = Mabs[k, j] = A * np.cos(d)
+                habs[j] += A * np.sin(d) * phid[k] * va[k]
+                habs[k] -= A * np.sin(d) * phid[j] * va[j]
+    for i in range(n):
+        for l in range(n):
+            acc = 0.0
+            for j in range(i, n):
+                for k in range(l, n):
+                    acc += Mabs[j, k]
+            M[i, l] = acc
+    acc = 0.0
+    for i in range(n - 1, -1, -1):
+        acc += habs[i]
+        h[i] = acc + th[na + n + i] * qd[i] + th[na + 2 * n + i] * np.tanh(qd[i] / ceps)
+
+
+@nb.njit(cache=True)
+def arm_acceleration(n, th, grav, ceps, armature, q, qd, tau):
+    """``qdd = (M(q) + diag(armature))^-1 (tau - h(q, qd))`` for a batch, ``th`` of shape ``(B, p)``."""
+    B = q.shape[0]
+    out = np.empty((B, n))
+    M = np.empty((n, n))
+    h = np.empty(n)
+    for b in range(B):
+        _mass_bias(n, th[b], grav, ceps, q[b], qd[b], qd[b], M, h)
+        for i in range(n):
+            M[i, i] += armature[i]
+        out[b] = np.linalg.solve(M, tau[b] - h)
+    return out
+
+
+@nb.njit(cache=True)
+def _regressor(n, grav, ceps, q, qd, v, a, W):
+    na = n * (n + 1) // 2
+    phi = np.empty(n)
+    phid = np.empty(n)
+    va = np.empty(n)
+    aa = np.empty(n)
+    s0 = s1 = s2 = s3 = 0.0
+    for i in range(n):
+        s0 += q[i]
+        s1 += qd[i]
+        s2 += v[i]
+        s3 += a[i]
+        phi[i], phid[i], va[i], aa[i] = s0, s1, s2, s3
+    W[:, :] = 0.0
+    col = 0
+    for j in range(n):
+        for k in range(j, n):
+            if j == k:
+                W[j, col] = aa[j]
+            else:
+                d = phi[j] - phi[k]
+                W[j, col] = np.cos(d) * aa[k] + np.sin(d) * phid[k] * va[k]
+                W[k, col] = np.cos(d) * aa[j] - np.sin(d) * phid[j] * va[j]
+            col += 1
+    for j in range(n):
+        W[j, na + j] = grav * np.cos(phi[j])
+    for c in range(na + n):
+        for j in range(n - 2, -1, -1):
+            W[j, c] += W[j + 1, c]
+    for j in range(n):
+        W[j, na + n + j] = qd[j]
+        W[j, na + 2 * n + j] = np.tanh(qd[j] / ceps)
+
+
+@nb.njit(cache=True)
+def regressor_times_theta(n, grav, ceps, q, qd, v, a, th):
+    """``W(q, qd, v, a) Theta`` for a batch: ``(B, n)``."""
+    B = q.shape[0]
+    W = np.empty((n, n * (n + 1) // 2 + 3 * n))
+    out = np.empty((B, n))
+    for b in range(B):
+        _regressor(n, grav, ceps, q[b], qd[b], v[b], a[b], W)
+        out[b] = W @ th[b]
+    return out
+
+
+@nb.njit(cache=True)
+def regressor_transpose_times(n, grav, ceps, q, qd, v, a, y):
+    """``W(q, qd, v, a)^T y`` for a batch: ``(B, p)``."""
+    B = q.shape[0]
+    p = n * (n + 1) // 2 + 3 * n
+    W = np.empty((n, p))
+    out = np.empty((B, p))
+    for b in range(B):
+        _regressor(n, grav, ceps, q[b], qd[b], v[b], a[b], W)
+        out[b] = W.T @ y[b]
+    return out
+
+
+def _c(x):
+    return np.ascontiguousarray(x, dtype=float)
+
+
+# ============================================================ sources and linear blocks
+
+class Constant(Block):
+    """A constant signal. Ports: out ``y (n)``."""
+
+    kind = "constant"
+
+    def __init__(self, value):
+        self.value = np.atleast_1d(np.asarray(value, dtype=float)).reshape(-1)
+        self._declare(outputs=[Port("y", self.value.size)])
+
+    def output(self, t, s, u, params):
+        return {"y": np.broadcast_to(self.value, (_B(s), self.value.size))}
+
+
+class Reference(Block):
+    """Desired joint trajectory from a :mod:`robomech.control.references` record (Step, Quintic, Sine).
+
+    Ports: out ``r, rd, rdd (n)`` (rad, rad/s, rad/s^2).
+    """
+
+    kind = "reference"
+
+    def __init__(self, reference, n: int):
+        self.reference = reference
+        self.n = int(n)
+        self._kind, R = reference.pack(self.n)
+        self._R = R
+        self.start = R[2:2 + n].copy()
+        self._declare(outputs=[Port("r", n), Port("rd", n), Port("rdd", n)])
+
+    def output(self, t, s, u, params):
+        n, R = self.n, self._R
+        T, om = R[0], R[1]
+        q0, qf, amp = R[2:2 + n], R[2 + n:2 + 2 * n], R[2 + 2 * n:2 + 3 * n]
+        z = np.zeros(n)
+        if self._kind == K.REF_STEP or (self._kind == K.REF_QUINTIC and t >= T):
+            r, rd, rdd = qf, z, z
+        elif self._kind == K.REF_QUINTIC:
+            x, d = t / T, qf - q0
+            r = q0 + d * (10 * x ** 3 - 15 * x ** 4 + 6 * x ** 5)
+            rd = d * (30 * x ** 2 - 60 * x ** 3 + 30 * x ** 4) / T
+            rdd = d * (60 * x - 180 * x ** 2 + 120 * x ** 3) / (T * T)
+        else:
+            r, rd, rdd = qf + amp * np.sin(om * t), amp * om * np.cos(om * t), -amp * om * om * np.sin(om * t)
+        B = _B(s)
+        return {"r": np.broadcast_to(r, (B, n)), "rd": np.broadcast_to(rd, (B, n)), "rdd": np.broadcast_to(rdd, (B, n))}
+
+
+class Gain(Block):
+    """``y = K u`` with ``K`` a scalar, a vector (element-wise) or a matrix. Ports: in ``u``, out ``y``."""
+
+    kind = "gain"
+
+    def __init__(self, K, n: int | None = None):
+        K = np.asarray(K, dtype=float)
+        if K.ndim == 2:
+            nin, nout = K.shape[1], K.shape[0]
+        else:
+            if n is None and K.ndim == 0:
+                raise ConfigError("n", None, "", "a scalar gain needs the signal size n")
+            nin = nout = int(n if n is not None else K.size)
+            K = np.full(nin, float(K)) if K.ndim == 0 else K.reshape(-1)
+            if K.size != nin:
+                raise ConfigError("K", K.size, "entries", f"must have {nin} entries")
+        if not np.isfinite(K).all():
+            raise ConfigError("K", None, "", "must be finite")
+        self.K = K
+        self._declare(inputs=[Port("u", nin)], outputs=[Port("y", nout)])
+
+    def output(self, t, s, u, params):
+        x = u["u"]
+        return {"y": x @ self.K.T if self.K.ndim == 2 else x * self.K}
+
+
+class Sum(Block):
+    """``y = sum_i sign_i u_i``; ``signs`` like ``"+-"``. Ports: in ``u0, u1, ...``, out ``y`` (all size n)."""
+
+    kind = "sum"
+
+    def __init__(self, signs: str, n: int):
+        if not signs or set(signs) - {"+", "-"}:
+            raise ConfigError("signs", repr(signs), "", "must be a non-empty string of '+' and '-'")
+        self.signs = np.array([1.0 if c == "+" else -1.0 for c in signs])
+        self._declare(inputs=[Port(f"u{i}", n) for i in range(len(signs))], outputs=[Port("y", n)])
+
+    def output(self, t, s, u, params):
+        y = self.signs[0] * u["u0"]
+        for i in range(1, self.signs.size):
+            y = y + self.signs[i] * u[f"u{i}"]
+        return {"y": y}
+
+
+class Saturation(Block):
+    """``y = clip(u, -limit, limit)`` (limit per entry, may be inf). Ports: in ``u``, out ``y``."""
+
+    kind = "saturation"
+
+    def __init__(self, limit, n: int):
+        self.limit = _vec(limit, n, "limit", "", allow_inf=True)
+        if not (self.limit > 0).all():
+            raise ConfigError("limit", float(self.limit.min()), "", "must be positive")
+        self._declare(inputs=[Port("u", n)], outputs=[Port("y", n)])
+
+    def output(self, t, s, u, params):
+        return {"y": np.clip(u["u"], -self.limit, self.limit)}
+
+
+class Integrator(Block):
+    """``dx/dt = u``, ``y = x``; ``x0`` initial value. Ports: in ``u``, out ``y``; states n."""
+
+    kind = "integrator"
+
+    def __init__(self, n: int, x0=0.0):
+        self.x0 = _vec(x0, n, "x0", "", nonneg=False)
+        self._declare(inputs=[Port("u", n)], outputs=[Port("y", n)], nstates=n, feedthrough=())
+
+    def initial_state(self, B, params):
+        return State(np.tile(self.x0, (B, 1)), np.zeros((B, 0)))
+
+    def output(self, t, s, u, params):
+        return {"y": s.c}
+
+    def derivative(self, t, s, u, params):
+        return u["u"]
+
+
+class UnitDelay(Block):
+    """One-sample delay ``y_k = u_{k-1}`` at sample period ``period``. Ports: in ``u``, out ``y``."""
+
+    kind = "delay"
+
+    def __init__(self, n: int, period: float, initial=0.0):
+        self.initial = _vec(initial, n, "initial", "", nonneg=False)
+        self._declare(inputs=[Port("u", n)], outputs=[Port("y", n)], ndstates=n, period=period, feedthrough=())
+
+    def initial_state(self, B, params):
+        return State(np.zeros((B, 0)), np.tile(self.initial, (B, 1)))
+
+    def output(self, t, s, u, params):
+        return {"y": s.d}
+
+    def update(self, t, s, u, params):
+        return u["u"]
+
+
+class Sampled(Block):
+    """A continuous block run as a digital controller: inputs sampled every ``period``, its state
+    advanced over the period with the inputs held (``substeps`` RK4 steps), outputs held (ZOH).
+
+    Ports: those of the wrapped block. The wrapped block's continuous state becomes this block's
+    discrete state.
+    """
+
+    kind = "sampled"
+
+    def __init__(self, block: Block, period: float, substeps: int = 1):
+        if block.ndstates or block.sample_periods():
+            raise ConfigError("block", type(block).__name__, "", "Sampled wraps a purely continuous block")
+        if not (isinstance(substeps, int) and substeps >= 1):
+            raise ConfigError("substeps", substeps, "", "must be a positive integer")
+        self.block = block
+        self.substeps = substeps
+        self.name = getattr(block, "name", type(block).__name__)
+        self._declare(inputs=block.inputs, outputs=block.outputs, ndstates=block.nstates, period=period,
+                      feedthrough=block.feedthrough)
+
+    def _inner(self, s):
+        return State(s.d, np.zeros((s.d.shape[0], 0)))
+
+    def initial_state(self, B, params):
+        s = self.block.initial_state(B, params)
+        return State(np.zeros((B, 0)), s.c)
+
+    def output(self, t, s, u, params):
+        return self.block.output(t, self._inner(s), u, params)
+
+    def update(self, t, s, u, params):
+        x = s.d
+        h = self.period / self.substeps
+        z = np.zeros((x.shape[0], 0))
+        f = self.block.derivative
+        for i in range(self.substeps):
+            ti = t + i * h
+            k1 = f(ti, State(x, z), u, params)
+            k2 = f(ti + h / 2, State(x + h / 2 * k1, z), u, params)
+            k3 = f(ti + h / 2, State(x + h / 2 * k2, z), u, params)
+            k4 = f(ti + h, State(x + h * k3, z), u, params)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return x
+
+    def step(self, t: float, x: np.ndarray, u: dict, params: dict | None = None):
+        """One controller tick for a real-time loop: ``(outputs at t, state after the period)``."""
+        params = params or {}
+        s = State(np.zeros((x.shape[0], 0)), x)
+        return self.output(t, s, u, params), self.update(t, s, u, params)
+
+
+# ============================================================ chapter-5 control modules
+
+class PID(Block):
+    """PID (or I-PD) joint law with back-calculation anti-windup.
+
+    Ports: in ``r, rd, q, qd (n)`` and, when ``kaw > 0``, ``u_applied (n)`` (the saturated command);
+    out ``u (n)``; states ``n`` (the integral ``I`` of ``r - q``).
+
+    ``form="pid"``: ``u = Kp (r - q) + Ki I + Kd (rd - qd)``; ``form="ipd"`` (thesis eq. 5.13, P and D on
+    the output only): ``u = Ki I - Kp q - Kd qd``. ``dI/dt = (r - q) + k_aw (u_applied - u)``.
+    """
+
+    kind = "pid"
+
+    def __init__(self, n: int, kp, ki, kd, form: str = "pid", kaw: float = 0.0):
+        if form not in ("pid", "ipd"):
+            raise ConfigError("form", repr(form), "", "must be 'pid' or 'ipd' (thesis eq. 5.13)")
+        if not (np.isfinite(kaw) and kaw >= 0):
+            raise ConfigError("kaw", float(kaw), "", "must be finite and non-negative")
+        self.n, self.form, self.kaw = int(n), form, float(kaw)
+        self.kp, self.ki, self.kd = _vec(kp, n, "kp", ""), _vec(ki, n, "ki", ""), _vec(kd, n, "kd", "")
+        ins = [Port("r", n), Port("rd", n), Port("q", n), Port("qd", n)]
+        if self.kaw > 0:
+            ins.append(Port("u_applied", n))
+        self._declare(inputs=ins, outputs=[Port("u", n)], nstates=n, feedthrough=("r", "rd", "q", "qd"))
+
+    def _law(self, s, u):
+        if self.form == "pid":
+            return self.kp * (u["r"] - u["q"]) + self.ki * s.c + self.kd * (u["rd"] - u["qd"])
+        return self.ki * s.c - self.kp * u["q"] - self.kd * u["qd"]
+
+    def output(self, t, s, u, params):
+        return {"u": self._law(s, u)}
+
+    def derivative(self, t, s, u, params):
+        d = u["r"] - u["q"]
+        if self.kaw > 0:
+            d = d + self.kaw * (u["u_applied"] - self._law(s, u))
+        return d
+
+
+class ReferenceModel(Block):
+    """The ideal system ``qdd_m = u_m`` (double integrator), started at rest at ``q0``.
+
+    Ports: in ``um (n)``; out ``qm, qdm (n)``; states ``2n``.
+    """
+
+    kind = "reference_model"
+
+    def __init__(self, n: int, q0=0.0):
+        self.n = int(n)
+        self.q0 = _vec(q0, n, "q0", "rad", nonneg=False)
+        self._declare(inputs=[Port("um", n)], outputs=[Port("qm", n), Port("qdm", n)], nstates=2 * n, feedthrough=())
+
+    def initial_state(self, B, params):
+        return State(np.tile(np.concatenate([self.q0, np.zeros(self.n)]), (B, 1)), np.zeros((B, 0)))
+
+    def output(self, t, s, u, params):
+        return {"qm": s.c[:, :self.n], "qdm": s.c[:, self.n:]}
+
+    def derivative(self, t, s, u, params):
+        return np.concatenate([s.c[:, self.n:], u["um"]], axis=1)
+
+
+class ModelFollowing(Block):
+    """Model-following error and its linear compensator.
+
+    ``e = q - q_m``; ``y = -(ed + lambda e)`` drives the adaptation (errata 9); ``tau_fb = -F_p e - F_v ed``.
+    Ports: in ``q, qd, qm, qdm (n)``; out ``y, tau_fb, e (n)``.
+    """
+
+    kind = "model_following"
+
+    def __init__(self, n: int, lam, fp, fv):
+        self.lam, self.fp, self.fv = _vec(lam, n, "lam", "1/s"), _vec(fp, n, "fp", "N m/rad"), _vec(fv, n, "fv", "N m s/rad")
+        self._declare(inputs=[Port("q", n), Port("qd", n), Port("qm", n), Port("qdm", n)],
+                      outputs=[Port("y", n), Port("tau_fb", n), Port("e", n)])
+
+    def output(self, t, s, u, params):
+        e = u["q"] - u["qm"]
+        ed = u["qd"] - u["qdm"]
+        return {"y": -(ed + self.lam * e), "tau_fb": -self.fp * e - self.fv * ed, "e": e}
+
+
+class NonlinearCompensator(Block):
+    """``tau_ff = W(q, qd, v, a) Theta_hat`` (Sadegh's bilinear Coriolis term, thesis eq. 5.61-5.65).
+
+    Ports: in ``q, qd, v, a (n)``, ``theta (p)``; out ``tau (n)``. ``p = n(n+1)/2 + 3n``.
+    """
+
+    kind = "nonlinear_compensator"
+
+    def __init__(self, n: int, gravity: float = 0.0, coulomb_eps: float = 1e-2):
+        self.n, self.gravity, self.coulomb_eps = int(n), float(gravity), float(coulomb_eps)
+        p = n_params(n)
+        self._declare(inputs=[Port("q", n), Port("qd", n), Port("v", n), Port("a", n), Port("theta", p)],
+                      outputs=[Port("tau", n)])
+
+    def output(self, t, s, u, params):
+        return {"tau": regressor_times_theta(self.n, self.gravity, self.coulomb_eps, _c(u["q"]), _c(u["qd"]),
+                                             _c(u["v"]), _c(u["a"]), _c(u["theta"]))}
+
+
+class AdaptationLaw(Block):
+    """``dTheta_hat/dt = Gamma W(q, qd, v, a)^T y - sigma (Theta_hat - Theta_0)``, ``Theta_hat(0) = Theta_0``.
+
+    Ports: in ``q, qd, v, a, y (n)``; out ``theta (p)``; states ``p``. ``theta0`` may be overridden per
+    scenario by ``params["theta0"]`` of shape ``(B, p)``.
+    """
+
+    kind = "adaptation_law"
+
+    def __init__(self, n: int, gamma, theta0, gravity: float = 0.0, coulomb_eps: float = 1e-2, sigma: float = 0.0):
+        p = n_params(n)
+        self.n, self.gravity, self.coulomb_eps = int(n), float(gravity), float(coulomb_eps)
+        self.gamma = _vec(gamma, p, "gamma", "")
+        self.theta0 = _vec(theta0, p, "theta0", "", nonneg=False)
+        if not (np.isfinite(sigma) and sigma >= 0):
+            raise ConfigError("sigma", float(sigma), "1/s", "must be finite and non-negative")
+        self.sigma = float(sigma)
+        self._declare(inputs=[Port(x, n) for x in ("q", "qd", "v", "a", "y")], outputs=[Port("theta", p)],
+                      nstates=p, feedthrough=())
+
+    def initial_state(self, B, params):
+        th0 = as_batch(params.get("theta0", self.theta0), B, self.theta0.size, "theta0")
+        return State(th0, np.zeros((B, 0)))
+
+    def output(self, t, s, u, params):
+        return {"theta": s.c}
+
+    def derivative(self, t, s, u, params):
+        d = self.gamma * regressor_transpose_times(self.n, self.gravity, self.coulomb_eps, _c(u["q"]), _c(u["qd"]),
+                                                   _c(u["v"]), _c(u["a"]), _c(u["y"]))
+        if self.sigma:
+            d = d - self.sigma * (s.c - self.theta0)
+        return d
+
+
+class ArmPlant(Block):
+    """A planar arm ``M(q) qdd + c + g + f = tau`` (:class:`~robomech.control.plants.PlanarArm`),
+    optionally with reflected motor inertia ``armature`` added to the diagonal of ``M``.
+
+    Ports: in ``tau (n)`` (N m); out ``q, qd (n)``; states ``2n``. ``params["payload"]`` (kg, ``(B,)``)
+    overrides the arm's payload per scenario.
+    """
+
+    kind = "arm_plant"
+
+    def __init__(self, arm: PlanarArm, q0=0.0, armature=0.0):
+        if arm.payload.ndim != 0:
+            raise ConfigError("arm.payload", list(arm.payload.shape), "", "give one arm; vary payload via params")
+        self.arm = arm
+        n = arm.n
+        self.n = n
+        self.q0 = _vec(q0, n, "q0", "rad", nonneg=False)
+        self.armature = _vec(armature, n, "armature", "kg m^2")
+        self._th0 = np.ascontiguousarray(arm.theta(), dtype=float)
+        self._th_empty = arm.theta(0.0)
+        self._dth = arm.theta(1.0) - self._th_empty
+        self._declare(inputs=[Port("tau", n)], outputs=[Port("q", n), Port("qd", n)], nstates=2 * n, feedthrough=())
+
+    def initial_state(self, B, params):
+        return State(np.tile(np.concatenate([self.q0, np.zeros(self.n)]), (B, 1)), np.zeros((B, 0)))
+
+    def theta(self, B, params) -> np.ndarray:
+        """``Theta`` per scenario, ``(B, p)`` (linear in the payload: ``Theta_0 + m_p dTheta``)."""
+        pay = params.get("payload")
+        if pay is None:
+            return np.ascontiguousarray(np.broadcast_to(self._th0, (B, self._th0.size)))
+        pay = np.broadcast_to(np.asarray(pay, dtype=float), (B,))
+        return self._th_empty[None, :] + pay[:, None] * self._dth[None, :]
+
+    def output(self, t, s, u, params):
+        return {"q": s.c[:, :self.n], "qd": s.c[:, self.n:]}
+
+    def acceleration(self, q, qd, tau, theta):
+        """``qdd = (M + diag(armature))^-1 (tau - c - g - f)`` batched."""
+        return arm_acceleration(self.n, _c(theta), self.arm.gravity, self.arm.coulomb_eps, _c(self.armature),
+                                _c(q), _c(qd), _c(tau))
+
+    def derivative(self, t, s, u, params):
+        q, qd = s.c[:, :self.n], s.c[:, self.n:]
+        return np.concatenate([qd, self.acceleration(q, qd, u["tau"], self.theta(q.shape[0], params))], axis=1)
+
+
+# ============================================================ assembled controllers
+
+def pid_controller(n: int, kp, ki, kd, tau_max=np.inf, kaw: float | None = None, name: str = "pid"):
+    """The PID controller of Fig. 5.1 as a diagram: inputs ``r, rd, q, qd``, output ``tau``.
+
+    ``kaw`` defaults (as in :class:`robomech.control.controllers.PID`) to ``1/max(kp)`` when a torque
+    limit is finite, else 0.
+    """
+    lim = _vec(tau_max, n, "tau_max", "N m", allow_inf=True)
+    kpv = _vec(kp, n, "kp", "N m/rad")
+    if kaw is None:
+        kaw = 1.0 / max(kpv.max(), 1e-12) if np.isfinite(lim).any() else 0.0
+    b = DiagramBuilder(name)
+    pid = b.add(PID(n, kp, ki, kd, "pid", kaw), "pid")
+    sat = b.add(Saturation(lim, n), "sat")
+    b.connect(pid.out.u, sat.inp.u)
+    if kaw > 0:
+        b.connect(sat.out.y, pid.inp.u_applied)
+    for x in ("r", "rd", "q", "qd"):
+        b.export_input(getattr(pid.inp, x), x)
+    b.export_output(sat.out.y, "tau")
+    return b.build()
+
+
+def adaptive_controller(n: int, *, kp, ki, kd, fp, fv, lam, gamma, theta0, q0=0.0, outer: str = "pid",
+                        gravity: float = 0.0, coulomb_eps: float = 1e-2, tau_max=np.inf, sigma: float = 0.0,
+                        name: str | None = None):
+    """Sadegh's improved MRAC (``outer="ipd"``, Fig. 5.3) or the PID+MRAC hybrid (``outer="pid"``, Fig. 5.5).
+
+    Blocks: ``outer`` (law on the plant), ``model_outer`` (the same law on the reference model's own
+    states), ``model`` (reference model), ``follow`` (model-following compensator), ``ncomp`` (nonlinear
+    compensator ``W Theta_hat``), ``adapt`` (adaptation law), ``sum``, ``sat``. Inputs ``r, rd, q, qd``;
+    output ``tau``. ``theta0`` is the initial estimate (length ``n(n+1)/2 + 3n``).
+    """
+    b = DiagramBuilder(name or ("hybrid" if outer == "pid" else "improved_mrac"))
+    outer_b = b.add(PID(n, kp, ki, kd, outer), "outer")
+    model_outer = b.add(PID(n, kp, ki, kd, outer), "model_outer")
+    model = b.add(ReferenceModel(n, q0), "model")
+    follow = b.add(ModelFollowing(n, lam, fp, fv), "follow")
+    ncomp = b.add(NonlinearCompensator(n, gravity, coulomb_eps), "ncomp")
+    adapt = b.add(AdaptationLaw(n, gamma, theta0, gravity, coulomb_eps, sigma), "adapt")
+    add = b.add(Sum("++", n), "sum")
+    sat = b.add(Saturation(_vec(tau_max, n, "tau_max", "N m", allow_inf=True), n), "sat")
+    b.connect(model.out.qm, model_outer.inp.q)
+    b.connect(model.out.qdm, model_outer.inp.qd)
+    b.connect(model_outer.out.u, model.inp.um)
+    b.connect(model.out.qm, follow.inp.qm)
+    b.connect(model.out.qdm, follow.inp.qdm)
+    for blk in (ncomp, adapt):
+        b.connect(model.out.qdm, blk.inp.v)
+        b.connect(outer_b.out.u, blk.inp.a)
+    b.connect(follow.out.y, adapt.inp.y)
+    b.connect(adapt.out.theta, ncomp.inp.theta)
+    b.connect(ncomp.out.tau, add.inp.u0)
+    b.connect(follow.out.tau_fb, add.inp.u1)
+    b.connect(add.out.y, sat.inp.u)
+    b.export_input(outer_b.inp.r, "r")
+    b.export_input(model_outer.inp.r, "r")
+    b.export_input(outer_b.inp.rd, "rd")
+    b.export_input(model_outer.inp.rd, "rd")
+    for blk in (outer_b, follow, ncomp, adapt):
+        b.export_input(blk.inp.q, "q")
+        b.export_input(blk.inp.qd, "qd")
+    b.export_output(sat.out.y, "tau")
+    return b.build()
+
+
+def hybrid_controller(n: int, **kw):
+    """The PID+MRAC hybrid of Fig. 5.5 (``adaptive_controller(outer="pid")``)."""
+    return adaptive_controller(n, outer="pid", **kw)
+
+
+def mrac_controller(n: int, **kw):
+    """Sadegh's improved MRAC with the thesis's I-PD outer law (``adaptive_controller(outer="ipd")``)."""
+    return adaptive_controller(n, outer="ipd", **kw)
+
+
+def closed_loop(controller: Block, plant: Block, reference: Block, name: str = "closed_loop"):
+    """Reference -> controller -> plant, with the plant's ``q, qd`` fed back (a closed diagram)."""
+    b = DiagramBuilder(name)
+    ref = b.add(reference, "ref")
+    ctrl = b.add(controller, "ctrl")
+    pl = b.add(plant, "plant")
+    b.connect(ref.out.r, ctrl.inp.r)
+    b.connect(ref.out.rd, ctrl.inp.rd)
+    b.connect(pl.out.q, ctrl.inp.q)
+    b.connect(pl.out.qd, ctrl.inp.qd)
+    b.connect(ctrl.out.tau, pl.inp.tau)
+    return b.build()
+
+
+def from_issue8(controller, arm: PlanarArm, q0=0.0):
+    """The diagram of one of issue 8's controller records (``PID``, ``SadeghMRAC``/``hybrid``).
+
+    Raises :class:`ConfigError` for the other laws (they are not assembled from blocks here).
+    """
+    from robomech.control import controllers as C
+
+    n = arm.n
+    if isinstance(controller, C.PID):
+        return pid_controller(n, controller.kp, controller.ki, controller.kd, controller.tau_max, controller.kaw)
+    if isinstance(controller, C.SadeghMRAC):
+        if controller.robustness is not None and (controller.robustness.projection or controller.robustness.deadzone):
+            raise ConfigError("robustness", None, "", "projection and dead-zone are not available as blocks")
+        sigma = controller.robustness.sigma if controller.robustness is not None else 0.0
+        if controller.theta0 is not None:
+            th0 = np.asarray(controller.theta0, float).reshape(-1)
+        elif controller.nominal is not None:
+            th0 = np.asarray(controller.nominal.theta(), float).reshape(-1)
+        else:
+            th0 = np.zeros(n_params(n))
+        return adaptive_controller(n, kp=controller.kp, ki=controller.ki, kd=controller.kd, fp=controller.fp,
+                                   fv=controller.fv, lam=controller.lam, gamma=controller.gamma, theta0=th0, q0=q0,
+                                   outer=controller.outer, gravity=arm.gravity, coulomb_eps=arm.coulomb_eps,
+                                   tau_max=controller.tau_max, sigma=sigma, name=controller.name.replace("-", "_"))
+    raise ConfigError("controller", type(controller).__name__, "", "only PID and SadeghMRAC/hybrid have block diagrams")
