@@ -36,7 +36,9 @@ def register(subparsers) -> None:
                                  "payload, then evaluate across payloads")):
         p = subparsers.add_parser(name, help=help_, description=help_ + ". See docs/control.md for the config "
                                                                         "schema.")
-        p.add_argument("--config", metavar="FILE", required=True, help="YAML or JSON config (ControlRunConfig)")
+        p.add_argument("--config", metavar="FILE", default=None,
+                       help="YAML or JSON config (ControlRunConfig); default: the thesis's 1-DOF 5.4 comparison "
+                            "(configs/thesis-1dof-compare.yaml in the package)")
         cli_common.add_out(p)
         cli_common.add_json(p)
         p.set_defaults(func={"simulate": _cmd_simulate, "compare": _cmd_compare, "tune": _cmd_tune}[name])
@@ -90,7 +92,12 @@ def _load(args):
     from robomech.control.config import ControlRunConfig
     from robomech.core.config import load_config
 
-    return load_config(args.config, ControlRunConfig)
+    path = args.config
+    if path is None:
+        from pathlib import Path
+
+        path = Path(__file__).with_name("configs") / "thesis-1dof-compare.yaml"
+    return load_config(path, ControlRunConfig)
 
 
 def _run(cfg):
