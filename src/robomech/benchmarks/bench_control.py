@@ -5,7 +5,9 @@ and the same batch under MRAC and the hybrid (their cost relative to PID). The p
 scenario at a time from Python (the way one drives them with a custom controller): a Pinocchio
 ``aba`` + RK4 loop and a MuJoCo ``mj_step`` (RK4) loop, each with the same PID in NumPy-free Python
 floats. A full peer run would take minutes, so the peers are timed on a reduced number of steps
-and scaled linearly to the full work (stated in the line).
+and scaled linearly to the full work (stated in the line). The full run (``quick=False``) times
+robomech on the full work itself; the quick run times 100 x 6 s and also prints the full-size
+projection on a line of its own, labelled as a projection.
 """
 
 from __future__ import annotations
@@ -34,13 +36,13 @@ def _batch(n_scen: int, family: str):
     return [Scenario(nominal.with_payload(float(m)), ctrl, Step([1.0, 0.5, 0.25])) for m in pays]
 
 
-def _robomech(n_scen, t_end, family):
+def _robomech(n_scen, t_end, family, kernel="auto"):
     from robomech.control.simulate import simulate
 
     scen = _batch(n_scen, family)
 
     def fn():
-        simulate(scen, t_end=t_end, dt=1e-3, record_every=1000, check_step=False)
+        simulate(scen, t_end=t_end, dt=1e-3, record_every=1000, check_step=False, kernel=kernel)
 
     return fn
 
@@ -132,6 +134,19 @@ def bench_pid_batch(quick: bool) -> list[Comparison]:
                               t_rob, name + " (scaled)", t_peer, target_s=target))
     if not out:
         out.append(Comparison("control_pid_batch", work, t_rob, "none (no peer installed)", float("nan"), target))
+    if quick:
+        # the full-size figure, clearly a projection: the quick time scaled by the work ratio
+        scale = 6e7 / total_steps
+        out.append(Comparison("control_pid_batch[projected-full]",
+                              f"1000 x 60 s at 1 kHz, 3-DOF, PID: quick time x{scale:g} (projection, not measured)",
+                              t_rob * scale, "issue target (1000 x 60 s)", TARGET_S, target_s=TARGET_S))
+    # the DOF-specialised kernels against the generic n-joint kernel on the same batch
+    gsc = (100, 2.0) if quick else (200, 10.0)
+    _robomech(2, 0.01, "pid", "generic")()
+    t_fast = median_time(_robomech(gsc[0], gsc[1], "pid"), repeats=1, warmup=0)
+    t_gen = median_time(_robomech(gsc[0], gsc[1], "pid", "generic"), repeats=1, warmup=0)
+    out.append(Comparison("control_pid_fast_vs_generic", f"{gsc[0]} x {gsc[1]:g} s, 3-DOF, PID, RK4",
+                          t_fast, "robomech generic n-joint kernel", t_gen))
     return out
 
 

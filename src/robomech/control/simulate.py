@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from robomech.control import _kernels as K
+from robomech.control import _kernels_fast as KF
 from robomech.control.controllers import estimate_size
 from robomech.control.plants import PlanarArm
 from robomech.core.errors import ConfigError, IntegrationError, SimulationDivergedError
@@ -164,7 +165,7 @@ def step_check(scenarios, dt: float, samples: int = 8) -> float:
 
 def simulate(arm_or_scenarios, controllers=None, references=None, *, t_end: float, dt: float = 1e-3,
              record_every: int = 10, check_step: bool = True, xmax: float = 1e10,
-             on_divergence: str = "raise") -> SimResult:
+             on_divergence: str = "raise", kernel: str = "auto") -> SimResult:
     """Simulate a batch of closed loops with fixed-step RK4.
 
     Parameters
@@ -183,6 +184,11 @@ def simulate(arm_or_scenarios, controllers=None, references=None, *, t_end: floa
     on_divergence : {"raise", "record"}
         Raise :class:`SimulationDivergedError` for the earliest divergence, or record it in
         ``diverged``/``failures`` (traces after the failure are left at zero).
+    kernel : {"auto", "generic"}
+        ``"auto"`` runs the DOF-specialised kernels of :mod:`robomech.control._kernels_fast` for the
+        scenarios they cover (1-3 joints; PID, PD + gravity, computed torque, Horowitz and Sadegh MRAC,
+        the hybrid) and the generic n-joint kernel for the others; ``"generic"`` forces the generic
+        kernel for every scenario (the two agree to rounding, rtol 1e-12).
 
     Returns
     -------
@@ -202,6 +208,8 @@ def simulate(arm_or_scenarios, controllers=None, references=None, *, t_end: floa
         raise ConfigError("record_every", record_every, "steps", "must be a positive integer")
     if on_divergence not in ("raise", "record"):
         raise ConfigError("on_divergence", on_divergence, "", "must be 'raise' or 'record'")
+    if kernel not in ("auto", "generic"):
+        raise ConfigError("kernel", kernel, "", "must be 'auto' or 'generic'")
     nsteps = int(round(t_end / dt))
     if abs(nsteps * dt - t_end) > 1e-9 * t_end:
         raise ConfigError("dt", dt, "s", f"must divide t_end = {t_end:g} s")
@@ -213,8 +221,20 @@ def simulate(arm_or_scenarios, controllers=None, references=None, *, t_end: floa
     rec_x = np.zeros((B, nrec, X0.shape[1]))
     rec_tau = np.zeros((B, nrec, n))
     fail = np.full((B, 4), -1.0)
-    K.simulate_batch(n, kinds, th, grav, ceps, G, Rk, R, X0, float(dt), nsteps, int(record_every), float(xmax),
-                     rec_x, rec_tau, fail)
+    fast = np.array([kernel == "auto" and KF.covers(n, k) and np.isfinite(X0[b]).all() for b, k in enumerate(kinds)],
+                    dtype=bool)
+    for kern, sel in ((KF.simulate_batch, fast), (K.simulate_batch, ~fast)):
+        if not sel.any():
+            continue
+        if sel.all():
+            kern(n, kinds, th, grav, ceps, G, Rk, R, X0, float(dt), nsteps, int(record_every), float(xmax),
+                 rec_x, rec_tau, fail)
+            continue
+        idx = np.nonzero(sel)[0]
+        rx, rt, fl = rec_x[idx], rec_tau[idx], fail[idx]
+        kern(n, kinds[idx], th[idx], grav[idx], ceps[idx], G[idx], Rk[idx], R[idx], X0[idx], float(dt), nsteps,
+             int(record_every), float(xmax), rx, rt, fl)
+        rec_x[idx], rec_tau[idx], fail[idx] = rx, rt, fl
     t = np.arange(nrec) * dt * record_every
     failures = []
     for b in np.nonzero(fail[:, 0] >= 0)[0]:
