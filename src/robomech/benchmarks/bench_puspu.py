@@ -1,8 +1,9 @@
-"""3PU*S-PU benchmarks: fused numba GCI and compliance-trace kernels vs straightforward NumPy.
+"""3PU*S-PU benchmarks: vectorised numba GCI and compliance-trace kernels vs straightforward NumPy.
 
 * ``puspu_gci``: the condition-index sums over 10^6 poses (quick: 10^5) of one design, vs
   the per-pose NumPy route (batched IK + Jacobian, ``np.linalg.cond`` on (N, 3, 3)).
-  A second line includes drawing the poses (``global_condition_index``).
+* ``puspu_gci_sampled``: the same end to end, drawing the poses (``global_condition_index``);
+  the peer draws the same poses.
 * ``puspu_trace``: ``trace(C_c)`` of a 75-design population at eq. 3.51's pose vs the
   vectorised NumPy route (batched Jacobian, ``np.linalg.inv``, matrix products).
 * ``puspu_gci_population``: the 75 x 10^4 GCI evaluation issue 4's NSGA-II needs per
@@ -22,21 +23,36 @@ def _numpy_trace(D, q):
     return np.trace(joint_compliance(D, q), axis1=-2, axis2=-1)
 
 
+def _threads() -> int:
+    import numba
+
+    return numba.get_num_threads()
+
+
 def bench_gci(quick: bool):
     from robomech.synthesis.design import get_preset
-    from robomech.synthesis.workspace import DEFAULT_BOX, condition_sums, global_condition_index, inverse_condition_numpy
+    from robomech.synthesis.workspace import DEFAULT_BOX, condition_sums, inverse_condition_numpy
 
     n = 100_000 if quick else 1_000_000
     d = get_preset("thesis-table-3.5-row1")
     Q = DEFAULT_BOX.sample(n, 0)
     condition_sums(d, Q[:1000])            # compile / load the cache outside the timing
-    out = [compare("puspu_gci", f"GCI sums over {n} poses, one design (fused numba, 2 threads)",
-                   lambda: condition_sums(d, Q), "NumPy IK+J, np.linalg.cond", lambda: inverse_condition_numpy(d, Q),
-                   repeats=3 if quick else 7, peer_repeats=1 if quick else 3, target_s=0.05 * n / 1_000_000)]
-    out.append(compare("puspu_gci_sampled", f"global_condition_index incl. drawing {n} poses",
-                       lambda: global_condition_index(d, n, seed=1), "NumPy IK+J, np.linalg.cond (poses given)",
-                       lambda: inverse_condition_numpy(d, Q), repeats=3 if quick else 5, peer_repeats=1))
-    return out
+    return [compare("puspu_gci", f"GCI sums over {n} poses, one design (vectorised numba, {_threads()} threads)",
+                    lambda: condition_sums(d, Q), "NumPy IK+J, np.linalg.cond", lambda: inverse_condition_numpy(d, Q),
+                    repeats=5 if quick else 15, peer_repeats=1 if quick else 3, target_s=0.05 * n / 1_000_000)]
+
+
+def bench_gci_sampled(quick: bool):
+    from robomech.synthesis.design import get_preset
+    from robomech.synthesis.workspace import DEFAULT_BOX, global_condition_index, inverse_condition_numpy
+
+    n = 100_000 if quick else 1_000_000
+    d = get_preset("thesis-table-3.5-row1")
+    global_condition_index(d, 1000, seed=1)
+    return [compare("puspu_gci_sampled", f"global_condition_index incl. drawing {n} poses ({_threads()} threads)",
+                    lambda: global_condition_index(d, n, seed=1), "same poses drawn + NumPy IK+J, np.linalg.cond",
+                    lambda: inverse_condition_numpy(d, DEFAULT_BOX.sample(n, 1)), repeats=5 if quick else 15,
+                    peer_repeats=1 if quick else 3, target_s=0.05 * n / 1_000_000)]
 
 
 def bench_gci_population(quick: bool):
@@ -49,7 +65,7 @@ def bench_gci_population(quick: bool):
     condition_sums(D, Q[:100])
     return [compare("puspu_gci_population", f"GCI sums, 75 designs x {S} poses (one NSGA-II generation)",
                     lambda: condition_sums(D, Q), "NumPy IK+J, np.linalg.cond",
-                    lambda: inverse_condition_numpy(D.reshape(75, 1), Q), repeats=3 if quick else 5, peer_repeats=1,
+                    lambda: inverse_condition_numpy(D.reshape(75, 1), Q), repeats=5 if quick else 15, peer_repeats=1,
                     target_s=0.05 * 75 * S / 1_000_000)]
 
 
@@ -65,4 +81,5 @@ def bench_trace(quick: bool):
                     lambda: _numpy_trace(D, HOME_POSE), repeats=5, number=50 if quick else 200, target_s=200e-6)]
 
 
-BENCHMARKS = {"puspu_gci": bench_gci, "puspu_gci_population": bench_gci_population, "puspu_trace": bench_trace}
+BENCHMARKS = {"puspu_gci": bench_gci, "puspu_gci_sampled": bench_gci_sampled, "puspu_gci_population": bench_gci_population,
+              "puspu_trace": bench_trace}

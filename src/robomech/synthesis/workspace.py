@@ -29,6 +29,9 @@ from robomech.synthesis.design import Design
 
 _Z95 = 1.959963984540054
 _CHUNK = 4096
+_NUMBA_SAMPLE_MIN = 1 << 16
+#: (designs x poses) below which the GCI kernel runs on the calling thread (~3 ms of work)
+_PARALLEL_MIN_WORK = 1 << 17
 
 
 @dataclass(frozen=True)
@@ -60,6 +63,11 @@ class PoseBox:
         """``n`` thesis-convention poses (n, 3) drawn uniformly in the box."""
         g = make_rng(rng)
         U = g.random((n, 3))
+        if n >= _NUMBA_SAMPLE_MIN:
+            # large samples: one fused pass (the same operations, so the same poses)
+            from robomech.synthesis._kernels import box_poses_inplace
+
+            return box_poses_inplace(U, self.z_min, self.z_max - self.z_min, self.tilt_x_max, self.tilt_y_max)
         Q = np.empty((n, 3))
         Q[:, 0] = self.z_min + (self.z_max - self.z_min) * U[:, 0]
         Q[:, 1] = math.pi / 2 - self.tilt_x_max * (2 * U[:, 1] - 1)
@@ -131,12 +139,21 @@ def condition_sums(design: Design, Q, length_scale=None) -> tuple[np.ndarray, np
     # parent that used OpenMP must not start its own parallel region, and pools already
     # parallelise across processes. Both paths give bit-identical sums.
     serial = multiprocessing.parent_process() is not None
-    # pose trigonometry once for the whole population (it dominates the per-pose cost)
-    T = (K.pose_trig_serial if serial else K.pose_trig)(Q)
-    kernel = K.gci_kernel_serial if serial else K.gci_kernel
+    # small jobs also run on the calling thread: opening a parallel region costs microseconds
+    # on an idle machine but ~7 ms on a shared one whose other core is busy (measured), more
+    # than the whole job (every path gives the same bits)
+    n_designs = flat.batch_shape[0]
+    serial_kernel = serial or n_designs * Q.shape[0] < _PARALLEL_MIN_WORK
+    # pose trigonometry: for a population once, as (5, S) structure-of-arrays rows shared by
+    # every design; for one design inside the kernel, chunk by chunk (no large temporary)
+    if n_designs > 1:
+        T = (K.pose_trig_soa_serial if serial or Q.shape[0] < _PARALLEL_MIN_WORK else K.pose_trig_soa)(Q)
+    else:
+        T = np.empty((5, 0))
+    kernel = K.gci_kernel_serial if serial_kernel else K.gci_kernel
     s1, s2, cnt = kernel(flat.platform_radius, flat.base_radius, flat.link_length, flat.base_angle,
                          flat.platform_angle, flat.stroke, flat.branch, np.ascontiguousarray(np.cos(flat.joint_limits)),
-                         np.ascontiguousarray(scale), T, nchunks)
+                         np.ascontiguousarray(scale), Q, T, nchunks)
     shp = design.batch_shape
     return s1.reshape(shp), s2.reshape(shp), cnt.reshape(shp)
 

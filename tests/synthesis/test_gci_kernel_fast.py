@@ -1,0 +1,156 @@
+"""The vectorised (structure-of-arrays, branch-free) GCI kernel against the scalar reference route.
+
+The reference is the original scalar kernel (libm sin/cos/acos, early returns), kept in
+``_kernels`` as ``inverse_condition_samples_reference``; the oracle for the values is
+``np.linalg.cond`` (LAPACK SVD) on the NumPy IK + Jacobian.
+"""
+
+import math
+
+import numba as nb
+import numpy as np
+import pytest
+
+from robomech.synthesis import _kernels as K
+from robomech.synthesis.design import sample_designs
+from robomech.synthesis.jacobian import jacobian_from_state
+from robomech.synthesis.kinematics import leg_state
+from robomech.synthesis.workspace import DEFAULT_BOX, _CHUNK, condition_sums, inverse_condition_numpy
+
+
+def _args(d, Q):
+    return (float(d.platform_radius), float(d.base_radius), d.link_length, float(d.base_angle),
+            float(d.platform_angle), d.stroke, d.branch, np.ascontiguousarray(np.cos(d.joint_limits)),
+            float(d.platform_radius), Q)
+
+
+def _kappa(d, Q, ok):
+    # sigma_1^2 / (sigma_2 sigma_3) of the scaled J: the closed form's error grows with it
+    # (det(J~) of a nearly rank-deficient J~ cancels), the SVD's with sigma_1 / sigma_3 <= it
+    J = jacobian_from_state(d, leg_state(d, Q))
+    J = J * np.array([1.0, 1.0 / float(d.platform_radius), 1.0 / float(d.platform_radius)])
+    sv = np.linalg.svd(np.where(ok[:, None, None], J, np.eye(3)), compute_uv=False)
+    return sv[:, 0] ** 2 / (sv[:, 1] * sv[:, 2])
+
+
+def test_block_kernel_matches_reference_and_numpy_cond(rng, make_designs, make_poses):
+    D = make_designs(rng, 12)
+    # joint limits on most designs, so every reason code (and their order) is exercised
+    limits = rng.uniform(math.radians(40), math.radians(85), (12, 2))
+    limits[:3] = math.pi
+    rb = D.base_radius
+    stroke = np.stack([np.where(np.arange(12) % 3 == 0, 1.2 * rb, 0.0),
+                       np.where(np.arange(12) % 3 == 1, 1.6 * rb, 2.0 * rb)], -1)     # short rails
+    D = D.with_values(joint_limits=limits, stroke=stroke)
+    worst = 0.0
+    unreachable = reachable = 0
+    seen = set()
+    for i in range(12):
+        d = D[i]
+        Q = make_poses(rng, 6000)
+        v, why = K.inverse_condition_samples(*_args(d, Q))
+        v_ref, why_ref = K.inverse_condition_samples_reference(*_args(d, Q))
+        ref, ok = inverse_condition_numpy(d, Q)
+        # identical verdicts, and the same first failing leg and reason, pose by pose
+        assert np.array_equal(why, why_ref)
+        assert np.array_equal(ok, why == 0)
+        assert np.all(v[~ok] == 0.0) and np.all(np.isfinite(v))
+        unreachable += int((~ok).sum())
+        seen.update(np.unique(why).tolist())
+        kappa = _kappa(d, Q, ok)
+        tol = 2e-12 + 1e-14 * kappa[ok]
+        err = np.abs(v[ok] - ref[ok]) / ref[ok]
+        err_ref = np.abs(v_ref[ok] - ref[ok]) / ref[ok]
+        assert np.all(err <= tol), float(np.max(err / tol, initial=0.0))
+        assert np.all(err_ref <= tol)          # the tolerance is the old route's accuracy too
+        worst = max(worst, float(np.max(err / tol, initial=0.0)))
+        reachable += int(ok.sum())
+    assert 0.2 < unreachable / (reachable + unreachable) < 0.8    # both branches exercised
+    assert seen == {0, 1, 2, 3, 4, 5}, seen
+    assert worst > 0.0
+
+
+def test_cos_third_acos_matches_libm():
+    @nb.njit
+    def ev(r):
+        out = np.empty_like(r)
+        for i in range(r.shape[0]):
+            out[i] = K.cos_third_acos(r[i])
+        return out
+
+    r = np.concatenate([np.linspace(-1.0, 1.0, 200_001), [-1.0, -1.0 + 1e-16, 1.0 - 1e-16, 1.0, 0.0]])
+    got = ev(r)
+    assert np.max(np.abs(got - np.cos(np.arccos(r) / 3.0))) <= 4.5e-16
+    assert got[-5] == pytest.approx(0.5, abs=2e-16) and got[-2] == pytest.approx(1.0, abs=2e-16)
+
+
+def test_branchless_sincos_is_bit_identical_to_branchy(rng):
+    @nb.njit
+    def both(x):
+        a = np.empty((4, x.shape[0]))
+        for i in range(x.shape[0]):
+            a[0, i], a[1, i] = K.sincos(x[i])
+            a[2, i], a[3, i] = K.sincos_branchless(x[i])
+        return a
+
+    x = np.concatenate([rng.uniform(-50, 50, 100_000), np.arange(-8, 9) * (math.pi / 4)])
+    a = both(x)
+    assert np.array_equal(a[0], a[2]) and np.array_equal(a[1], a[3])
+
+
+def test_sums_are_the_ordered_sums_of_the_per_pose_values(rng):
+    # the chunked, sub-blocked kernel adds exactly the per-pose values, in pose order per chunk
+    D = sample_designs(3, rng)
+    Q = DEFAULT_BOX.sample(2 * _CHUNK + 777, 5)
+    s1, s2, cnt = condition_sums(D, Q)
+    nchunks = -(-Q.shape[0] // _CHUNK)
+    per = -(-Q.shape[0] // nchunks)
+    for i in range(3):
+        v, why = K.inverse_condition_samples(*_args(D[i], Q))
+        t1 = t2 = 0.0
+        for c in range(nchunks):
+            a1 = a2 = 0.0
+            for x in v[c * per:(c + 1) * per]:
+                a1 += x
+                a2 += x * x
+            t1 += a1
+            t2 += a2
+        assert s1[i] == t1 and s2[i] == t2 and cnt[i] == int((why == 0).sum())
+
+
+def test_fused_and_shared_trigonometry_paths_agree_bitwise(rng):
+    # one design computes the pose trigonometry inside the kernel, a population shares it
+    D = sample_designs(4, rng)
+    Q = DEFAULT_BOX.sample(9000, 6)
+    whole = condition_sums(D, Q)
+    for i in range(4):
+        one = condition_sums(D[i], Q)
+        assert one[0] == whole[0][i] and one[1] == whole[1][i] and one[2] == whole[2][i]
+
+
+def test_box_sampler_kernel_matches_numpy_formula():
+    from robomech.core.rng import make_rng
+    from robomech.synthesis.workspace import PoseBox
+
+    box = PoseBox(0.013, 0.77, 0.3, 1.1)
+    n = 1 << 17                              # large enough for the numba path
+    Q = box.sample(n, 3)
+    U = make_rng(3).random((n, 3))
+    ref = np.column_stack([box.z_min + (box.z_max - box.z_min) * U[:, 0],
+                           math.pi / 2 - box.tilt_x_max * (2 * U[:, 1] - 1),
+                           -math.pi / 2 - box.tilt_y_max * (2 * U[:, 2] - 1)])
+    assert np.array_equal(Q, ref)
+
+
+@pytest.mark.parametrize("shared", [True, False])
+def test_parallel_and_serial_kernels_agree_bitwise(rng, shared):
+    # condition_sums picks the serial kernel for small jobs and in workers: same bits required
+    D = sample_designs(5, rng) if shared else sample_designs(1, rng)
+    Q = DEFAULT_BOX.sample(3 * _CHUNK + 11, 9)
+    args = (D.platform_radius, D.base_radius, D.link_length, D.base_angle, D.platform_angle, D.stroke, D.branch,
+            np.ascontiguousarray(np.cos(D.joint_limits)), np.ascontiguousarray(D.platform_radius), Q,
+            K.pose_trig_soa(Q) if shared else np.empty((5, 0)), -(-Q.shape[0] // _CHUNK))
+    a = K.gci_kernel(*args)
+    b = K.gci_kernel_serial(*args)
+    assert all(np.array_equal(x, y) for x, y in zip(a, b))
+    assert np.all(a[2] > 0)
