@@ -72,10 +72,33 @@ class ModelFollowingParams(StrictModel):
     fv: Gain = 0.0
 
 
+class ProjectionSpec(StrictModel):
+    """Projection box of the estimates: ``theta0 -/+ (relative |theta0| + absolute)`` unless ``lower``
+    and ``upper`` are given; ``period`` (s): the estimate is also clamped onto the box every period
+    (the integration step reproduces issue 8's engine); None: continuous-time projection only."""
+
+    relative: FiniteFloat = 0.0
+    absolute: FiniteFloat = 0.0
+    lower: Union[list[FiniteFloat], None] = None
+    upper: Union[list[FiniteFloat], None] = None
+    period: Union[FiniteFloat, None] = None
+
+
 class AdaptationParams(StrictModel):
     gamma: Number = 1.0
     theta0: Union[Literal["nominal", "zero"], list[FiniteFloat]] = "nominal"
     sigma: FiniteFloat = 0.0
+    deadzone: FiniteFloat = 0.0
+    projection: Union[ProjectionSpec, None] = None
+
+
+class HorowitzAdaptationParams(StrictModel):
+    km: FiniteFloat = 1.0
+    kn: FiniteFloat = 0.0
+    theta0: Union[Literal["nominal", "zero"], list[FiniteFloat]] = "nominal"
+    sigma: FiniteFloat = 0.0
+    deadzone: FiniteFloat = 0.0
+    projection: Union[ProjectionSpec, None] = None
 
 
 class EmptyParams(StrictModel):
@@ -88,13 +111,14 @@ class ReferenceModelParams(StrictModel):
 
 PARAMS = {"pid": PIDParams, "saturation": SaturationParams, "sum": SumParams, "gain": GainParams,
           "model_following": ModelFollowingParams, "adaptation_law": AdaptationParams,
-          "nonlinear_compensator": EmptyParams, "reference_model": ReferenceModelParams}
+          "nonlinear_compensator": EmptyParams, "reference_model": ReferenceModelParams,
+          "horowitz_compensator": EmptyParams, "horowitz_adaptation_law": HorowitzAdaptationParams}
 
 
 class BlockSpec(StrictModel):
     name: str
     type: Literal["pid", "saturation", "sum", "gain", "model_following", "adaptation_law", "nonlinear_compensator",
-                  "reference_model"]
+                  "reference_model", "horowitz_compensator", "horowitz_adaptation_law"]
     params: dict[str, Any] = {}
 
     @field_validator("name")
@@ -189,6 +213,35 @@ def _gain(g, M0, path):
     return np.asarray(g, float)
 
 
+def _theta0(choice, nominal_value, path):
+    if choice == "nominal":
+        return nominal_value
+    if choice == "zero":
+        return np.zeros(nominal_value.size)
+    th = np.asarray(choice, float)
+    if th.size != nominal_value.size:
+        raise ConfigError(f"{path}.theta0", th.size, "entries", f"must have {nominal_value.size} entries for this mechanism")
+    return th
+
+
+def _adaptation(make, p, th0, name):
+    """An adaptation-law block with its robust options; with a clamped projection, the diagram of it."""
+    kw = {"sigma": p.sigma, "deadzone": p.deadzone}
+    pr = p.projection
+    if pr is not None:
+        if (pr.lower is None) != (pr.upper is None):
+            raise ConfigError("projection.lower/upper", None, "", "give both bounds or neither")
+        if pr.lower is None:
+            w = pr.relative * np.abs(th0) + pr.absolute
+            kw.update(lower=th0 - w, upper=th0 + w)
+        else:
+            kw.update(lower=pr.lower, upper=pr.upper)
+    law = make(th0, **kw)
+    if pr is not None and pr.period is not None:
+        return L.projected(law, pr.period, name)
+    return law
+
+
 def build_controller(spec: DiagramSpec, arm: PlanarArm, nominal: PlanarArm | None = None):
     """The controller diagram of ``spec`` sized for ``arm`` (``nominal``, default the arm without
     payload, supplies ``theta0: nominal`` and ``per_inertia`` gains)."""
@@ -211,9 +264,16 @@ def build_controller(spec: DiagramSpec, arm: PlanarArm, nominal: PlanarArm | Non
             elif bs.type == "model_following":
                 blk = L.ModelFollowing(n, p.lam, _gain(p.fp, M0, path), _gain(p.fv, M0, path))
             elif bs.type == "adaptation_law":
-                th0 = nominal.theta() if p.theta0 == "nominal" else (
-                    np.zeros(L.n_params(n)) if p.theta0 == "zero" else np.asarray(p.theta0, float))
-                blk = L.AdaptationLaw(n, p.gamma, th0, arm.gravity, arm.coulomb_eps, p.sigma)
+                th0 = _theta0(p.theta0, np.asarray(nominal.theta(), float).reshape(-1), path)
+                blk = _adaptation(lambda th, **kw: L.AdaptationLaw(n, p.gamma, th, arm.gravity, arm.coulomb_eps, **kw),
+                                  p, th0, bs.name)
+            elif bs.type == "horowitz_adaptation_law":
+                m0 = np.zeros(L.n_horowitz(n))
+                m0[:n * (n + 1) // 2] = nominal.mass_matrix(np.zeros(n))[np.triu_indices(n)]
+                blk = _adaptation(lambda th, **kw: L.HorowitzAdaptationLaw(n, p.km, p.kn, th, **kw), p,
+                                  _theta0(p.theta0, m0, path), bs.name)
+            elif bs.type == "horowitz_compensator":
+                blk = L.HorowitzCompensator(n)
             elif bs.type == "nonlinear_compensator":
                 blk = L.NonlinearCompensator(n, arm.gravity, arm.coulomb_eps)
             else:
@@ -263,5 +323,30 @@ HYBRID_CONFIG = {
               "ncomp.tau -> sum.u0", "follow.tau_fb -> sum.u1", "sum.y -> sat.u"],
     "inputs": {"r": ["outer.r", "model_outer.r"], "rd": ["outer.rd", "model_outer.rd"],
                "q": ["outer.q", "follow.q", "ncomp.q", "adapt.q"], "qd": ["outer.qd", "follow.qd", "ncomp.qd", "adapt.qd"]},
+    "outputs": {"tau": "sat.y"},
+}
+
+
+#: Horowitz's MRAC of thesis chapter 5 (eq. 5.13 I-PD outer law, M-hat/N-hat adaptation) as a config
+#: (the wiring of :func:`blocks_lib.horowitz_controller`); ``outer: pid`` in both PID blocks gives the
+#: 1-DOF hybrid. Add ``deadzone`` (and the wire ``follow.e -> adapt.e``) or ``projection`` to ``adapt``.
+MRAC_CONFIG = {
+    "name": "mrac",
+    "blocks": [
+        {"name": "outer", "type": "pid", "params": {"kp": 9.0, "ki": 3.0, "kd": 6.0, "form": "ipd"}},
+        {"name": "model_outer", "type": "pid", "params": {"kp": 9.0, "ki": 3.0, "kd": 6.0, "form": "ipd"}},
+        {"name": "model", "type": "reference_model", "params": {}},
+        {"name": "follow", "type": "model_following", "params": {"lam": 2.0, "fp": 5.0, "fv": 3.0}},
+        {"name": "ncomp", "type": "horowitz_compensator"},
+        {"name": "adapt", "type": "horowitz_adaptation_law", "params": {"km": 0.5, "kn": 0.2, "theta0": "nominal"}},
+        {"name": "sum", "type": "sum", "params": {"signs": "++"}},
+        {"name": "sat", "type": "saturation", "params": {"limit": "inf"}},
+    ],
+    "wires": ["model.qm -> model_outer.q", "model.qdm -> model_outer.qd", "model_outer.u -> model.um",
+              "model.qm -> follow.qm", "model.qdm -> follow.qdm", "outer.u -> ncomp.a", "outer.u -> adapt.a",
+              "follow.y -> adapt.y", "adapt.theta -> ncomp.theta", "ncomp.tau -> sum.u0", "follow.tau_fb -> sum.u1",
+              "sum.y -> sat.u"],
+    "inputs": {"r": ["outer.r", "model_outer.r"], "rd": ["outer.rd", "model_outer.rd"],
+               "q": ["outer.q", "follow.q"], "qd": ["outer.qd", "follow.qd", "ncomp.qd", "adapt.qd"]},
     "outputs": {"tau": "sat.y"},
 }

@@ -168,6 +168,19 @@ def regressor_transpose_times(n, grav, ceps, q, qd, v, a, y):
     return out
 
 
+@nb.njit(cache=True)
+def inverse_dynamics(n, th, grav, ceps, q, qd, a):
+    """``tau = M(q) a + c(q, qd) + g(q) + f(qd)`` for a batch, ``th`` of shape ``(B, p)``."""
+    B = q.shape[0]
+    out = np.empty((B, n))
+    M = np.empty((n, n))
+    h = np.empty(n)
+    for b in range(B):
+        _mass_bias(n, th[b], grav, ceps, q[b], qd[b], qd[b], M, h)
+        out[b] = M @ a[b] + h
+    return out
+
+
 def _c(x):
     return np.ascontiguousarray(x, dtype=float)
 
@@ -473,24 +486,124 @@ class NonlinearCompensator(Block):
                                              _c(u["v"]), _c(u["a"]), _c(u["theta"]))}
 
 
+def _robust_options(blk, p: int, sigma, deadzone, lower, upper) -> list:
+    """Validate and store issue 8's robust modifications on an adaptation-law block.
+
+    ``sigma`` (1/s): leakage ``- sigma (theta - theta0)``. ``deadzone`` (rad): adaptation stops (the
+    whole derivative, leakage included) while ``|e| < deadzone``, ``e = q - q_m`` the model-following
+    error, read from the extra input ``e (n)``. ``lower``/``upper`` (length ``p``): projection onto the
+    box; the derivative of an entry on (or beyond) a bound that points outward is set to zero. The
+    entries tested are those of the extra input ``theta_proj (p)``, the projected estimate (wire the
+    block's own ``theta`` to it for the continuous-time projection alone, or use :func:`projected`,
+    which also clamps the estimate onto the box at every sample instant, as issue 8's engine does after
+    every RK4 step). Returns the extra input ports.
+    """
+    if not (np.isfinite(sigma) and sigma >= 0):
+        raise ConfigError("sigma", float(sigma), "1/s", "must be finite and non-negative")
+    if not (np.isfinite(deadzone) and deadzone >= 0):
+        raise ConfigError("deadzone", float(deadzone), "rad", "must be finite and non-negative")
+    if (lower is None) != (upper is None):
+        raise ConfigError("lower/upper", None, "", "projection needs both bounds")
+    blk.sigma, blk.deadzone = float(sigma), float(deadzone)
+    blk.lower = blk.upper = None
+    extra = []
+    if blk.deadzone > 0:
+        extra.append(Port("e", blk.n))
+    if lower is not None:
+        lo = _vec(lower, p, "lower", "", nonneg=False, allow_inf=True)
+        hi = _vec(upper, p, "upper", "", nonneg=False, allow_inf=True)
+        bad = np.nonzero(~(lo <= hi))[0]
+        if bad.size:
+            raise ConfigError(f"lower[{bad[0]}]", float(lo[bad[0]]), "", f"exceeds upper {hi[bad[0]]:g}: swapped bounds?")
+        out = np.nonzero((blk.theta0 < lo) | (blk.theta0 > hi))[0]
+        if out.size:
+            raise ConfigError(f"theta0[{out[0]}]", float(blk.theta0[out[0]]), "",
+                              f"outside the projection box [{lo[out[0]]:g}, {hi[out[0]]:g}]")
+        blk.lower, blk.upper = lo, hi
+        extra.append(Port("theta_proj", p))
+    return extra
+
+
+def _robust_derivative(blk, d, s, u):
+    # issue 8's order: leakage, then projection of the outward component, then the dead-zone freeze
+    th = u["theta_proj"] if blk.lower is not None else s.c
+    if blk.sigma:
+        d = d - blk.sigma * (th - blk.theta0)
+    if blk.lower is not None:
+        d = np.where(((th >= blk.upper) & (d > 0)) | ((th <= blk.lower) & (d < 0)), 0.0, d)
+    if blk.deadzone > 0:
+        frozen = np.sqrt((u["e"] ** 2).sum(axis=1)) < blk.deadzone
+        d = np.where(frozen[:, None], 0.0, d)
+    return d
+
+
+class ProjectionClamp(Block):
+    """The discrete half of a projection: at each sample instant the estimate ``z + c`` is clamped
+    onto ``[lower, upper]`` by the held correction ``c = clip(z + c_prev) - z``.
+
+    Ports: in ``z (p)`` (the adaptation law's integrated state); out ``c (p)`` (held between instants).
+    With ``period`` equal to the integration step this reproduces issue 8's clamp after every step.
+    """
+
+    kind = "projection_clamp"
+
+    def __init__(self, lower, upper, period: float):
+        self.lower = np.asarray(lower, dtype=float).reshape(-1)
+        self.upper = np.asarray(upper, dtype=float).reshape(-1)
+        p = self.lower.size
+        self._declare(inputs=[Port("z", p)], outputs=[Port("c", p)], ndstates=p, period=period)
+
+    def output(self, t, s, u, params):
+        z = u["z"]
+        return {"c": np.clip(z + s.d, self.lower, self.upper) - z}
+
+    def update(self, t, s, u, params):
+        return self.output(t, s, u, params)["c"]
+
+
+def projected(law: Block, period: float, name: str = "adapt"):
+    """An adaptation law with projection as a diagram: ``law`` (continuous projection of the outward
+    derivative), :class:`ProjectionClamp` (the estimate clamped onto the box every ``period`` s) and
+    ``theta = z + c``. Ports: those of ``law`` less ``theta_proj``; out ``theta``.
+    """
+    if getattr(law, "lower", None) is None:
+        raise ConfigError("law", type(law).__name__, "", "has no projection box (give lower and upper)")
+    p = law.output_port("theta").size
+    b = DiagramBuilder(name)
+    lw = b.add(law, "law")
+    cl = b.add(ProjectionClamp(law.lower, law.upper, period), "clamp")
+    add = b.add(Sum("++", p), "sum")
+    b.connect(lw.out.theta, cl.inp.z)
+    b.connect(lw.out.theta, add.inp.u0)
+    b.connect(cl.out.c, add.inp.u1)
+    b.connect(add.out.y, lw.inp.theta_proj)
+    for port in law.inputs:
+        if port.name != "theta_proj":
+            b.export_input(getattr(lw.inp, port.name), port.name)
+    b.export_output(add.out.y, "theta")
+    return b.build()
+
+
 class AdaptationLaw(Block):
     """``dTheta_hat/dt = Gamma W(q, qd, v, a)^T y - sigma (Theta_hat - Theta_0)``, ``Theta_hat(0) = Theta_0``.
 
     Ports: in ``q, qd, v, a, y (n)``; out ``theta (p)``; states ``p``. ``theta0`` may be overridden per
-    scenario by ``params["theta0"]`` of shape ``(B, p)``.
+    scenario by ``params["theta0"]`` of shape ``(B, p)``. The robust options of issue 8's
+    :class:`~robomech.control.controllers.Robustness` are those of :func:`_robust_options`
+    (``deadzone`` adds the input ``e (n)``; ``lower``/``upper`` add ``theta_proj (p)``; see
+    :func:`projected`).
     """
 
     kind = "adaptation_law"
 
-    def __init__(self, n: int, gamma, theta0, gravity: float = 0.0, coulomb_eps: float = 1e-2, sigma: float = 0.0):
+    def __init__(self, n: int, gamma, theta0, gravity: float = 0.0, coulomb_eps: float = 1e-2, sigma: float = 0.0,
+                 deadzone: float = 0.0, lower=None, upper=None):
         p = n_params(n)
         self.n, self.gravity, self.coulomb_eps = int(n), float(gravity), float(coulomb_eps)
         self.gamma = _vec(gamma, p, "gamma", "")
         self.theta0 = _vec(theta0, p, "theta0", "", nonneg=False)
-        if not (np.isfinite(sigma) and sigma >= 0):
-            raise ConfigError("sigma", float(sigma), "1/s", "must be finite and non-negative")
-        self.sigma = float(sigma)
-        self._declare(inputs=[Port(x, n) for x in ("q", "qd", "v", "a", "y")], outputs=[Port("theta", p)],
+        extra = _robust_options(self, p, sigma, deadzone, lower, upper)
+        self._declare(inputs=[Port(x, n) for x in ("q", "qd", "v", "a", "y")] + extra, outputs=[Port("theta", p)],
                       nstates=p, feedthrough=())
 
     def initial_state(self, B, params):
@@ -503,9 +616,11 @@ class AdaptationLaw(Block):
     def derivative(self, t, s, u, params):
         d = self.gamma * regressor_transpose_times(self.n, self.gravity, self.coulomb_eps, _c(u["q"]), _c(u["qd"]),
                                                    _c(u["v"]), _c(u["a"]), _c(u["y"]))
-        if self.sigma:
-            d = d - self.sigma * (s.c - self.theta0)
-        return d
+        if self.lower is None and not self.deadzone:
+            if self.sigma:
+                d = d - self.sigma * (s.c - self.theta0)
+            return d
+        return _robust_derivative(self, d, s, u)
 
 
 class ArmPlant(Block):
@@ -581,13 +696,15 @@ def pid_controller(n: int, kp, ki, kd, tau_max=np.inf, kaw: float | None = None,
 
 def adaptive_controller(n: int, *, kp, ki, kd, fp, fv, lam, gamma, theta0, q0=0.0, outer: str = "pid",
                         gravity: float = 0.0, coulomb_eps: float = 1e-2, tau_max=np.inf, sigma: float = 0.0,
-                        name: str | None = None):
+                        name: str | None = None, deadzone: float = 0.0, lower=None, upper=None,
+                        projection_period: float | None = None):
     """Sadegh's improved MRAC (``outer="ipd"``, Fig. 5.3) or the PID+MRAC hybrid (``outer="pid"``, Fig. 5.5).
 
     Blocks: ``outer`` (law on the plant), ``model_outer`` (the same law on the reference model's own
     states), ``model`` (reference model), ``follow`` (model-following compensator), ``ncomp`` (nonlinear
     compensator ``W Theta_hat``), ``adapt`` (adaptation law), ``sum``, ``sat``. Inputs ``r, rd, q, qd``;
-    output ``tau``. ``theta0`` is the initial estimate (length ``n(n+1)/2 + 3n``).
+    output ``tau``. ``theta0`` is the initial estimate (length ``n(n+1)/2 + 3n``). ``deadzone``,
+    ``lower``/``upper`` and ``projection_period`` as in :func:`horowitz_controller`.
     """
     b = DiagramBuilder(name or ("hybrid" if outer == "pid" else "improved_mrac"))
     outer_b = b.add(PID(n, kp, ki, kd, outer), "outer")
@@ -595,7 +712,9 @@ def adaptive_controller(n: int, *, kp, ki, kd, fp, fv, lam, gamma, theta0, q0=0.
     model = b.add(ReferenceModel(n, q0), "model")
     follow = b.add(ModelFollowing(n, lam, fp, fv), "follow")
     ncomp = b.add(NonlinearCompensator(n, gravity, coulomb_eps), "ncomp")
-    adapt = b.add(AdaptationLaw(n, gamma, theta0, gravity, coulomb_eps, sigma), "adapt")
+    law = AdaptationLaw(n, gamma, theta0, gravity, coulomb_eps, sigma, deadzone, lower, upper)
+    self_wired = lower is not None and projection_period is None
+    adapt = b.add(projected(law, projection_period) if lower is not None and not self_wired else law, "adapt")
     add = b.add(Sum("++", n), "sum")
     sat = b.add(Saturation(_vec(tau_max, n, "tau_max", "N m", allow_inf=True), n), "sat")
     b.connect(model.out.qm, model_outer.inp.q)
@@ -607,6 +726,10 @@ def adaptive_controller(n: int, *, kp, ki, kd, fp, fv, lam, gamma, theta0, q0=0.
         b.connect(model.out.qdm, blk.inp.v)
         b.connect(outer_b.out.u, blk.inp.a)
     b.connect(follow.out.y, adapt.inp.y)
+    if deadzone > 0:
+        b.connect(follow.out.e, adapt.inp.e)
+    if self_wired:
+        b.connect(adapt.out.theta, adapt.inp.theta_proj)
     b.connect(adapt.out.theta, ncomp.inp.theta)
     b.connect(ncomp.out.tau, add.inp.u0)
     b.connect(follow.out.tau_fb, add.inp.u1)
@@ -632,34 +755,242 @@ def mrac_controller(n: int, **kw):
     return adaptive_controller(n, outer="ipd", **kw)
 
 
+
+# ============================================================ Horowitz MRAC (thesis eq. 5.13, 5.23, 5.57-5.60)
+
+def n_horowitz(n: int) -> int:
+    """Estimates of Horowitz's MRAC: ``n(n+1)/2`` entries of ``Mhat`` and ``n * n(n+1)/2`` of ``Nhat``."""
+    na = n * (n + 1) // 2
+    return na + n * na
+
+
+def _pairs(n):
+    return np.triu_indices(n)
+
+
+class HorowitzCompensator(Block):
+    """Horowitz's nonlinear compensator ``tau = Mhat u + Vhat``, ``Vhat_i = sum_{j<=k} nhat_ijk qd_j qd_k``.
+
+    ``theta`` holds the upper triangle of the symmetric ``Mhat`` (row-major) followed by ``nhat_ijk``
+    (``i`` outer, then ``j <= k``), as issue 8's :class:`~robomech.control.controllers.HorowitzMRAC`.
+    Ports: in ``qd, a (n)`` (``a`` the outer acceleration law ``u``), ``theta (n_horowitz(n))``;
+    out ``tau (n)``.
+    """
+
+    kind = "horowitz_compensator"
+
+    def __init__(self, n: int):
+        self.n = int(n)
+        self._declare(inputs=[Port("qd", n), Port("a", n), Port("theta", n_horowitz(n))], outputs=[Port("tau", n)])
+
+    def output(self, t, s, u, params):
+        n = self.n
+        na = n * (n + 1) // 2
+        th, a = u["theta"], u["a"]
+        j, k = _pairs(n)
+        Mh = np.zeros((th.shape[0], n, n))
+        Mh[:, j, k] = th[:, :na]
+        Mh[:, k, j] = th[:, :na]
+        qq = u["qd"][:, j] * u["qd"][:, k]
+        N = th[:, na:].reshape(-1, n, na)
+        return {"tau": np.einsum("bij,bj->bi", Mh, a) + np.einsum("bic,bc->bi", N, qq)}
+
+
+class HorowitzAdaptationLaw(Block):
+    """Horowitz's adaptation law (thesis eq. 5.57-5.60, each quadratic coefficient on its own):
+    ``d mhat_jj = k_m y_j u_j``, ``d mhat_jk = k_m (y_j u_k + y_k u_j)``, ``d nhat_ijk = k_n y_i qd_j qd_k``,
+    with the robust options of :func:`_robust_options`.
+
+    Ports: in ``qd, a, y (n)`` (``a`` the outer law ``u``, ``y`` the model-following compensator output),
+    plus ``e`` / ``theta_proj`` for the dead-zone / projection; out ``theta (n_horowitz(n))``; states
+    as many. ``theta0`` is the initial estimate (see :class:`HorowitzCompensator` for the layout).
+    """
+
+    kind = "horowitz_adaptation_law"
+
+    def __init__(self, n: int, km: float, kn: float, theta0, sigma: float = 0.0, deadzone: float = 0.0,
+                 lower=None, upper=None):
+        self.n = int(n)
+        ph = n_horowitz(n)
+        na = n * (n + 1) // 2
+        for nm, v in (("km", km), ("kn", kn)):
+            if not (np.isfinite(v) and v >= 0):
+                raise ConfigError(nm, float(v), "", "must be finite and non-negative")
+        g = np.empty(ph)
+        g[:na], g[na:] = km, kn
+        g.setflags(write=False)
+        self.km, self.kn, self.gamma = float(km), float(kn), g
+        self.theta0 = _vec(theta0, ph, "theta0", "", nonneg=False)
+        extra = _robust_options(self, ph, sigma, deadzone, lower, upper)
+        self._declare(inputs=[Port("qd", n), Port("a", n), Port("y", n)] + extra, outputs=[Port("theta", ph)],
+                      nstates=ph, feedthrough=())
+
+    def initial_state(self, B, params):
+        th0 = as_batch(params.get("theta0", self.theta0), B, self.theta0.size, "theta0")
+        return State(th0, np.zeros((B, 0)))
+
+    def output(self, t, s, u, params):
+        return {"theta": s.c}
+
+    def derivative(self, t, s, u, params):
+        n = self.n
+        y, a, qd = u["y"], u["a"], u["qd"]
+        j, k = _pairs(n)
+        dm = y[:, j] * a[:, k] + np.where(j == k, 0.0, 1.0) * y[:, k] * a[:, j]
+        qq = qd[:, j] * qd[:, k]
+        dn = (y[:, :, None] * qq[:, None, :]).reshape(y.shape[0], -1)
+        d = self.gamma * np.concatenate([dm, dn], axis=1)
+        return _robust_derivative(self, d, s, u)
+
+
+def horowitz_controller(n: int, *, kp, ki, kd, fp, fv, lam, km, kn, theta0, q0=0.0, outer: str = "ipd",
+                        tau_max=np.inf, sigma: float = 0.0, deadzone: float = 0.0, lower=None, upper=None,
+                        projection_period: float | None = None, name: str | None = None):
+    """Horowitz's MRAC of thesis chapter 5 (``outer="ipd"``, eq. 5.13) or the 1-DOF PID+MRAC hybrid
+    (``outer="pid"``) as a diagram; inputs ``r, rd, q, qd``, output ``tau``.
+
+    Blocks: ``outer``, ``model_outer``, ``model``, ``follow`` (as :func:`adaptive_controller`),
+    ``ncomp`` (:class:`HorowitzCompensator`), ``adapt`` (:class:`HorowitzAdaptationLaw`, or with
+    ``lower``/``upper`` the :func:`projected` diagram of it, clamped every ``projection_period`` s;
+    ``projection_period=None`` keeps only the continuous-time projection), ``sum``, ``sat``.
+    """
+    b = DiagramBuilder(name or ("hybrid" if outer == "pid" else "mrac"))
+    law = HorowitzAdaptationLaw(n, km, kn, theta0, sigma, deadzone, lower, upper)
+    outer_b = b.add(PID(n, kp, ki, kd, outer), "outer")
+    model_outer = b.add(PID(n, kp, ki, kd, outer), "model_outer")
+    model = b.add(ReferenceModel(n, q0), "model")
+    follow = b.add(ModelFollowing(n, lam, fp, fv), "follow")
+    ncomp = b.add(HorowitzCompensator(n), "ncomp")
+    self_wired = lower is not None and projection_period is None
+    adapt = b.add(projected(law, projection_period) if lower is not None and not self_wired else law, "adapt")
+    add = b.add(Sum("++", n), "sum")
+    sat = b.add(Saturation(_vec(tau_max, n, "tau_max", "N m", allow_inf=True), n), "sat")
+    b.connect(model.out.qm, model_outer.inp.q)
+    b.connect(model.out.qdm, model_outer.inp.qd)
+    b.connect(model_outer.out.u, model.inp.um)
+    b.connect(model.out.qm, follow.inp.qm)
+    b.connect(model.out.qdm, follow.inp.qdm)
+    b.connect(outer_b.out.u, ncomp.inp.a)
+    b.connect(outer_b.out.u, adapt.inp.a)
+    b.connect(follow.out.y, adapt.inp.y)
+    if deadzone > 0:
+        b.connect(follow.out.e, adapt.inp.e)
+    if self_wired:
+        b.connect(adapt.out.theta, adapt.inp.theta_proj)
+    b.connect(adapt.out.theta, ncomp.inp.theta)
+    b.connect(ncomp.out.tau, add.inp.u0)
+    b.connect(follow.out.tau_fb, add.inp.u1)
+    b.connect(add.out.y, sat.inp.u)
+    for blk, x in ((outer_b, "r"), (model_outer, "r"), (outer_b, "rd"), (model_outer, "rd"), (outer_b, "q"),
+                   (follow, "q"), (outer_b, "qd"), (follow, "qd"), (ncomp, "qd"), (adapt, "qd")):
+        b.export_input(getattr(blk.inp, x), x)
+    b.export_output(sat.out.y, "tau")
+    return b.build()
+
+
+
+# ============================================================ computed torque (the true-model baseline)
+
+class InverseDynamics(Block):
+    """The arm's inverse dynamics ``tau = M(q) a + c(q, qd) + g(q) + f(qd)`` (the computed-torque
+    compensator, with the model of ``arm``; ``armature`` adds reflected motor inertia to ``M``).
+
+    Ports: in ``q, qd, a (n)``; out ``tau (n)``. ``params["payload"]`` (kg, ``(B,)``) sets the model's
+    payload per scenario, as :class:`ArmPlant`'s does.
+    """
+
+    kind = "inverse_dynamics"
+
+    def __init__(self, arm: PlanarArm, armature=0.0):
+        self._model = ArmPlant(arm, armature=armature)
+        self.arm, self.n = arm, arm.n
+        self.armature = self._model.armature
+        self._declare(inputs=[Port("q", arm.n), Port("qd", arm.n), Port("a", arm.n)], outputs=[Port("tau", arm.n)])
+
+    def output(self, t, s, u, params):
+        q, a = _c(u["q"]), _c(u["a"])
+        tau = inverse_dynamics(self.n, _c(self._model.theta(q.shape[0], params)), self.arm.gravity,
+                               self.arm.coulomb_eps, q, _c(u["qd"]), a)
+        return {"tau": tau + self.armature * a if self.armature.any() else tau}
+
+
+def computed_torque_controller(arm: PlanarArm, kp, ki, kd, tau_max=np.inf, name: str = "computed_torque"):
+    """Computed torque ``tau = M(q) (rdd + Kp e + Ki I + Kd ed) + N(q, qd)`` as a diagram (issue 8's
+    :class:`~robomech.control.controllers.ComputedTorque`: gains in 1/s^2, 1/s^3, 1/s; no anti-windup).
+
+    Blocks ``pid`` (:class:`PID`, ``form="pid"``), ``acc`` (``rdd + u``), ``ctm``
+    (:class:`InverseDynamics` of ``arm``), ``sat``. Inputs ``r, rd, rdd, q, qd``; output ``tau``.
+    """
+    n = arm.n
+    b = DiagramBuilder(name)
+    pid = b.add(PID(n, kp, ki, kd, "pid"), "pid")
+    acc = b.add(Sum("++", n), "acc")
+    ctm = b.add(InverseDynamics(arm), "ctm")
+    sat = b.add(Saturation(_vec(tau_max, n, "tau_max", "N m", allow_inf=True), n), "sat")
+    b.connect(pid.out.u, acc.inp.u1)
+    b.connect(acc.out.y, ctm.inp.a)
+    b.connect(ctm.out.tau, sat.inp.u)
+    for blk, x in ((pid, "r"), (pid, "rd"), (pid, "q"), (ctm, "q"), (pid, "qd"), (ctm, "qd")):
+        b.export_input(getattr(blk.inp, x), x)
+    b.export_input(acc.inp.u0, "rdd")
+    b.export_output(sat.out.y, "tau")
+    return b.build()
+
+
 def closed_loop(controller: Block, plant: Block, reference: Block, name: str = "closed_loop"):
-    """Reference -> controller -> plant, with the plant's ``q, qd`` fed back (a closed diagram)."""
+    """Reference -> controller -> plant, with the plant's ``q, qd`` fed back (a closed diagram); a
+    controller with an input ``rdd`` (computed torque) also gets the reference acceleration."""
     b = DiagramBuilder(name)
     ref = b.add(reference, "ref")
     ctrl = b.add(controller, "ctrl")
     pl = b.add(plant, "plant")
     b.connect(ref.out.r, ctrl.inp.r)
     b.connect(ref.out.rd, ctrl.inp.rd)
+    if any(p.name == "rdd" for p in controller.inputs):
+        b.connect(ref.out.rdd, ctrl.inp.rdd)
     b.connect(pl.out.q, ctrl.inp.q)
     b.connect(pl.out.qd, ctrl.inp.qd)
     b.connect(ctrl.out.tau, pl.inp.tau)
     return b.build()
 
 
-def from_issue8(controller, arm: PlanarArm, q0=0.0):
-    """The diagram of one of issue 8's controller records (``PID``, ``SadeghMRAC``/``hybrid``).
+def _robust_kw(controller, projection_period):
+    rob = controller.robustness
+    if rob is None:
+        return {}
+    kw = {"sigma": rob.sigma, "deadzone": rob.deadzone}
+    if rob.projection:
+        if projection_period is None:
+            raise ConfigError("projection_period", None, "s", "issue 8's engine clamps the estimate onto the "
+                              "projection box after every RK4 step: give the integration step dt")
+        kw.update(lower=rob.lower, upper=rob.upper, projection_period=projection_period)
+    return kw
 
-    Raises :class:`ConfigError` for the other laws (they are not assembled from blocks here).
+
+def from_issue8(controller, arm: PlanarArm, q0=0.0, projection_period: float | None = None):
+    """The diagram of one of issue 8's controller records (``PID``, ``ComputedTorque`` (its model: ``arm``,
+    payload included), ``HorowitzMRAC`` (the MRAC and the 1-DOF hybrid), ``SadeghMRAC`` (the improved
+    MRAC and the n-DOF hybrid)), robust options included.
+
+    A :class:`~robomech.control.controllers.Robustness` with projection needs ``projection_period``,
+    the integration step of the run (issue 8's engine clamps after every step). Raises
+    :class:`ConfigError` for the other laws (they are not assembled from blocks here).
     """
     from robomech.control import controllers as C
 
     n = arm.n
     if isinstance(controller, C.PID):
         return pid_controller(n, controller.kp, controller.ki, controller.kd, controller.tau_max, controller.kaw)
+    if isinstance(controller, C.ComputedTorque):
+        return computed_torque_controller(arm, controller.kp, controller.ki, controller.kd, controller.tau_max,
+                                          name=controller.name.replace("-", "_"))
+    if isinstance(controller, C.HorowitzMRAC):
+        return horowitz_controller(n, kp=controller.kp, ki=controller.ki, kd=controller.kd, fp=controller.fp,
+                                   fv=controller.fv, lam=controller.lam, km=controller.km, kn=controller.kn,
+                                   theta0=controller.initial_estimate(arm), q0=q0, outer=controller.outer,
+                                   tau_max=controller.tau_max, name=controller.name.replace("-", "_"),
+                                   **_robust_kw(controller, projection_period))
     if isinstance(controller, C.SadeghMRAC):
-        if controller.robustness is not None and (controller.robustness.projection or controller.robustness.deadzone):
-            raise ConfigError("robustness", None, "", "projection and dead-zone are not available as blocks")
-        sigma = controller.robustness.sigma if controller.robustness is not None else 0.0
         if controller.theta0 is not None:
             th0 = np.asarray(controller.theta0, float).reshape(-1)
         elif controller.nominal is not None:
@@ -669,5 +1000,7 @@ def from_issue8(controller, arm: PlanarArm, q0=0.0):
         return adaptive_controller(n, kp=controller.kp, ki=controller.ki, kd=controller.kd, fp=controller.fp,
                                    fv=controller.fv, lam=controller.lam, gamma=controller.gamma, theta0=th0, q0=q0,
                                    outer=controller.outer, gravity=arm.gravity, coulomb_eps=arm.coulomb_eps,
-                                   tau_max=controller.tau_max, sigma=sigma, name=controller.name.replace("-", "_"))
-    raise ConfigError("controller", type(controller).__name__, "", "only PID and SadeghMRAC/hybrid have block diagrams")
+                                   tau_max=controller.tau_max, name=controller.name.replace("-", "_"),
+                                   **_robust_kw(controller, projection_period))
+    raise ConfigError("controller", type(controller).__name__, "",
+                      "only PID, ComputedTorque, HorowitzMRAC and SadeghMRAC/hybrid have block diagrams")
