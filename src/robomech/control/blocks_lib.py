@@ -706,43 +706,10 @@ def adaptive_controller(n: int, *, kp, ki, kd, fp, fv, lam, gamma, theta0, q0=0.
     output ``tau``. ``theta0`` is the initial estimate (length ``n(n+1)/2 + 3n``). ``deadzone``,
     ``lower``/``upper`` and ``projection_period`` as in :func:`horowitz_controller`.
     """
-    b = DiagramBuilder(name or ("hybrid" if outer == "pid" else "improved_mrac"))
-    outer_b = b.add(PID(n, kp, ki, kd, outer), "outer")
-    model_outer = b.add(PID(n, kp, ki, kd, outer), "model_outer")
-    model = b.add(ReferenceModel(n, q0), "model")
-    follow = b.add(ModelFollowing(n, lam, fp, fv), "follow")
-    ncomp = b.add(NonlinearCompensator(n, gravity, coulomb_eps), "ncomp")
     law = AdaptationLaw(n, gamma, theta0, gravity, coulomb_eps, sigma, deadzone, lower, upper)
-    self_wired = lower is not None and projection_period is None
-    adapt = b.add(projected(law, projection_period) if lower is not None and not self_wired else law, "adapt")
-    add = b.add(Sum("++", n), "sum")
-    sat = b.add(Saturation(_vec(tau_max, n, "tau_max", "N m", allow_inf=True), n), "sat")
-    b.connect(model.out.qm, model_outer.inp.q)
-    b.connect(model.out.qdm, model_outer.inp.qd)
-    b.connect(model_outer.out.u, model.inp.um)
-    b.connect(model.out.qm, follow.inp.qm)
-    b.connect(model.out.qdm, follow.inp.qdm)
-    for blk in (ncomp, adapt):
-        b.connect(model.out.qdm, blk.inp.v)
-        b.connect(outer_b.out.u, blk.inp.a)
-    b.connect(follow.out.y, adapt.inp.y)
-    if deadzone > 0:
-        b.connect(follow.out.e, adapt.inp.e)
-    if self_wired:
-        b.connect(adapt.out.theta, adapt.inp.theta_proj)
-    b.connect(adapt.out.theta, ncomp.inp.theta)
-    b.connect(ncomp.out.tau, add.inp.u0)
-    b.connect(follow.out.tau_fb, add.inp.u1)
-    b.connect(add.out.y, sat.inp.u)
-    b.export_input(outer_b.inp.r, "r")
-    b.export_input(model_outer.inp.r, "r")
-    b.export_input(outer_b.inp.rd, "rd")
-    b.export_input(model_outer.inp.rd, "rd")
-    for blk in (outer_b, follow, ncomp, adapt):
-        b.export_input(blk.inp.q, "q")
-        b.export_input(blk.inp.qd, "qd")
-    b.export_output(sat.out.y, "tau")
-    return b.build()
+    return _model_following_controller(
+        n, name or ("hybrid" if outer == "pid" else "improved_mrac"), kp, ki, kd, fp, fv, lam, q0, outer, tau_max,
+        NonlinearCompensator(n, gravity, coulomb_eps), law, lower, deadzone, projection_period)
 
 
 def hybrid_controller(n: int, **kw):
@@ -854,13 +821,25 @@ def horowitz_controller(n: int, *, kp, ki, kd, fp, fv, lam, km, kn, theta0, q0=0
     ``lower``/``upper`` the :func:`projected` diagram of it, clamped every ``projection_period`` s;
     ``projection_period=None`` keeps only the continuous-time projection), ``sum``, ``sat``.
     """
-    b = DiagramBuilder(name or ("hybrid" if outer == "pid" else "mrac"))
     law = HorowitzAdaptationLaw(n, km, kn, theta0, sigma, deadzone, lower, upper)
+    return _model_following_controller(
+        n, name or ("hybrid" if outer == "pid" else "mrac"), kp, ki, kd, fp, fv, lam, q0, outer, tau_max,
+        HorowitzCompensator(n), law, lower, deadzone, projection_period)
+
+
+def _model_following_controller(n, name, kp, ki, kd, fp, fv, lam, q0, outer, tau_max, compensator, law,
+                                lower, deadzone, projection_period):
+    """The MRAC diagram shared by Horowitz's and Sadegh's laws (Figs 5.2-5.5).
+
+    The compensator and adaptation law differ in which signals they read: the wiring follows their
+    declared ports (``v``: the reference model's velocity, ``q``/``qd``: the plant's state).
+    """
+    b = DiagramBuilder(name)
     outer_b = b.add(PID(n, kp, ki, kd, outer), "outer")
     model_outer = b.add(PID(n, kp, ki, kd, outer), "model_outer")
     model = b.add(ReferenceModel(n, q0), "model")
     follow = b.add(ModelFollowing(n, lam, fp, fv), "follow")
-    ncomp = b.add(HorowitzCompensator(n), "ncomp")
+    ncomp = b.add(compensator, "ncomp")
     self_wired = lower is not None and projection_period is None
     adapt = b.add(projected(law, projection_period) if lower is not None and not self_wired else law, "adapt")
     add = b.add(Sum("++", n), "sum")
@@ -870,8 +849,10 @@ def horowitz_controller(n: int, *, kp, ki, kd, fp, fv, lam, km, kn, theta0, q0=0
     b.connect(model_outer.out.u, model.inp.um)
     b.connect(model.out.qm, follow.inp.qm)
     b.connect(model.out.qdm, follow.inp.qdm)
-    b.connect(outer_b.out.u, ncomp.inp.a)
-    b.connect(outer_b.out.u, adapt.inp.a)
+    for blk in (ncomp, adapt):
+        if "v" in blk.inp.__dict__:
+            b.connect(model.out.qdm, blk.inp.v)
+        b.connect(outer_b.out.u, blk.inp.a)
     b.connect(follow.out.y, adapt.inp.y)
     if deadzone > 0:
         b.connect(follow.out.e, adapt.inp.e)
@@ -881,12 +862,15 @@ def horowitz_controller(n: int, *, kp, ki, kd, fp, fv, lam, km, kn, theta0, q0=0
     b.connect(ncomp.out.tau, add.inp.u0)
     b.connect(follow.out.tau_fb, add.inp.u1)
     b.connect(add.out.y, sat.inp.u)
-    for blk, x in ((outer_b, "r"), (model_outer, "r"), (outer_b, "rd"), (model_outer, "rd"), (outer_b, "q"),
-                   (follow, "q"), (outer_b, "qd"), (follow, "qd"), (ncomp, "qd"), (adapt, "qd")):
-        b.export_input(getattr(blk.inp, x), x)
+    for x in ("r", "rd"):
+        b.export_input(getattr(outer_b.inp, x), x)
+        b.export_input(getattr(model_outer.inp, x), x)
+    for blk in (outer_b, follow, ncomp, adapt):
+        for x in ("q", "qd"):
+            if x in blk.inp.__dict__:
+                b.export_input(getattr(blk.inp, x), x)
     b.export_output(sat.out.y, "tau")
     return b.build()
-
 
 
 # ============================================================ computed torque (the true-model baseline)
