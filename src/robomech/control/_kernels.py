@@ -396,6 +396,48 @@ def rhs(n, kind, th_true, grav, ceps, G, Rk, R, t, x, dx, tau, S, M, L, W):
 
 
 @nb.njit(cache=True)
+def torque_diverged(tau, n, xmax, step, fail):
+    """Record a non-finite or out-of-bounds torque in ``fail``; True if there was one."""
+    for i in range(n):
+        if not (abs(tau[i]) <= xmax):
+            fail[0] = step
+            fail[1] = 7
+            fail[2] = i
+            fail[3] = tau[i]
+            return True
+    return False
+
+
+@nb.njit(cache=True)
+def project_estimates(x, n, G, og, P, ncomp):
+    """Discrete projection of the first ``ncomp`` estimates onto their declared box (after a step)."""
+    for c in range(ncomp):
+        lo = G[og + P + c]
+        hi = G[og + 2 * P + c]
+        if x[6 * n + c] > hi:
+            x[6 * n + c] = hi
+        elif x[6 * n + c] < lo:
+            x[6 * n + c] = lo
+
+
+@nb.njit(cache=True)
+def state_diverged(x, m, n, xmax, step, fail):
+    """Record the first non-finite or out-of-bounds state of ``x[:m]`` in ``fail``; True if any."""
+    for i in range(m):
+        if not (abs(x[i]) <= xmax):
+            fail[0] = step + 1
+            if i < 6 * n:
+                fail[1] = i // n
+                fail[2] = i % n
+            else:
+                fail[1] = 6
+                fail[2] = i - 6 * n
+            fail[3] = x[i]
+            return True
+    return False
+
+
+@nb.njit(cache=True)
 def _sim_one(n, kind, th_true, grav, ceps, G, Rk, R, x0, dt, nsteps, rec_every, xmax,
              rec_x, rec_tau, fail):
     nx = x0.size
@@ -418,13 +460,8 @@ def _sim_one(n, kind, th_true, grav, ceps, G, Rk, R, x0, dt, nsteps, rec_every, 
     for step in range(nsteps + 1):
         t = step * dt
         rhs(n, kind, th_true, grav, ceps, G, Rk, R, t, x, k1, tau, S, M, L, W)
-        for i in range(n):
-            if not (abs(tau[i]) <= xmax):
-                fail[0] = step
-                fail[1] = 7
-                fail[2] = i
-                fail[3] = tau[i]
-                return
+        if torque_diverged(tau, n, xmax, step, fail):
+            return
         if step % rec_every == 0:
             ri = step // rec_every
             if ri < nrec:
@@ -446,25 +483,9 @@ def _sim_one(n, kind, th_true, grav, ceps, G, Rk, R, x0, dt, nsteps, rec_every, 
         for i in range(nx):
             x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
         if proj:
-            # discrete projection onto the declared box after each step
-            for c in range(P):
-                lo = G[og + P + c]
-                hi = G[og + 2 * P + c]
-                if x[6 * n + c] > hi:
-                    x[6 * n + c] = hi
-                elif x[6 * n + c] < lo:
-                    x[6 * n + c] = lo
-        for i in range(nx):
-            if not (abs(x[i]) <= xmax):
-                fail[0] = step + 1
-                if i < 6 * n:
-                    fail[1] = i // n
-                    fail[2] = i % n
-                else:
-                    fail[1] = 6
-                    fail[2] = i - 6 * n
-                fail[3] = x[i]
-                return
+            project_estimates(x, n, G, og, P, P)
+        if state_diverged(x, nx, n, xmax, step, fail):
+            return
 
 
 @nb.njit(cache=True, parallel=True)

@@ -439,13 +439,8 @@ def _sim_fast(n, kind, th_true, grav, ceps, G, Rk, R, x0, dt, nsteps, rec_every,
             ts = t if stage == 0 else (t + dt if stage == 3 else t + hdt)
             _rhs_fast(n, kind, th_true, grav, ceps, G, Rk, R, ts, xt, m, kk, stage, tau, S)
             if stage == 0:
-                for i in range(n):
-                    if not (abs(tau[i]) <= xmax):
-                        fail[0] = step
-                        fail[1] = 7
-                        fail[2] = i
-                        fail[3] = tau[i]
-                        return
+                if K.torque_diverged(tau, n, xmax, step, fail):
+                    return
                 if step % rec_every == 0:
                     ri = step // rec_every
                     if ri < nrec:
@@ -464,24 +459,9 @@ def _sim_fast(n, kind, th_true, grav, ceps, G, Rk, R, x0, dt, nsteps, rec_every,
         for i in range(m):
             x[i] += dt / 6.0 * (kk[0, i] + 2.0 * kk[1, i] + 2.0 * kk[2, i] + kk[3, i])
         if proj:
-            for c in range(m - 6 * n):
-                lo = G[og + P + c]
-                hi = G[og + 2 * P + c]
-                if x[6 * n + c] > hi:
-                    x[6 * n + c] = hi
-                elif x[6 * n + c] < lo:
-                    x[6 * n + c] = lo
-        for i in range(m):
-            if not (abs(x[i]) <= xmax):
-                fail[0] = step + 1
-                if i < 6 * n:
-                    fail[1] = i // n
-                    fail[2] = i % n
-                else:
-                    fail[1] = 6
-                    fail[2] = i - 6 * n
-                fail[3] = x[i]
-                return
+            K.project_estimates(x, n, G, og, P, m - 6 * n)
+        if K.state_diverged(x, m, n, xmax, step, fail):
+            return
 
 
 @nb.njit(cache=True, parallel=True)
