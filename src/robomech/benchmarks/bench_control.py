@@ -7,7 +7,9 @@ scenario at a time from Python (the way one drives them with a custom controller
 floats. A full peer run would take minutes, so the peers are timed on a reduced number of steps
 and scaled linearly to the full work (stated in the line). The full run (``quick=False``) times
 robomech on the full work itself; the quick run times 100 x 6 s and also prints the full-size
-projection on a line of its own, labelled as a projection.
+projection on a line of its own, labelled as a projection. The batch runs the lane-batched kernel
+(``kernel="auto"`` takes it for 64 or more scenarios); further lines compare it with the scalar
+DOF-specialised kernel and that one with the generic n-joint kernel, on the same batch.
 """
 
 from __future__ import annotations
@@ -116,7 +118,7 @@ def bench_pid_batch(quick: bool) -> list[Comparison]:
     n_scen, t_end = (100, 6.0) if quick else (1000, 60.0)
     total_steps = n_scen * int(round(t_end / 1e-3))
     fn = _robomech(n_scen, t_end, "pid")
-    _robomech(2, 0.01, "pid")()  # compile / load the cache outside the timing
+    _robomech(2, 0.01, "pid", "lanes")()  # compile / load the cache outside the timing
     t_rob = median_time(fn, repeats=1 if not quick else 3, warmup=0)
     out = []
     peer_steps = 2000 if quick else 10000
@@ -140,13 +142,17 @@ def bench_pid_batch(quick: bool) -> list[Comparison]:
         out.append(Comparison("control_pid_batch[projected-full]",
                               f"1000 x 60 s at 1 kHz, 3-DOF, PID: quick time x{scale:g} (projection, not measured)",
                               t_rob * scale, "issue target (1000 x 60 s)", TARGET_S, target_s=TARGET_S))
-    # the DOF-specialised kernels against the generic n-joint kernel on the same batch
+    # lane-batched against scalar DOF-specialised, and that against the generic n-joint kernel
     gsc = (100, 2.0) if quick else (200, 10.0)
+    _robomech(2, 0.01, "pid", "scalar")()
     _robomech(2, 0.01, "pid", "generic")()
-    t_fast = median_time(_robomech(gsc[0], gsc[1], "pid"), repeats=1, warmup=0)
+    work = f"{gsc[0]} x {gsc[1]:g} s, 3-DOF, PID, RK4"
+    t_lanes = median_time(_robomech(gsc[0], gsc[1], "pid", "lanes"), repeats=1, warmup=0)
+    t_fast = median_time(_robomech(gsc[0], gsc[1], "pid", "scalar"), repeats=1, warmup=0)
     t_gen = median_time(_robomech(gsc[0], gsc[1], "pid", "generic"), repeats=1, warmup=0)
-    out.append(Comparison("control_pid_fast_vs_generic", f"{gsc[0]} x {gsc[1]:g} s, 3-DOF, PID, RK4",
-                          t_fast, "robomech generic n-joint kernel", t_gen))
+    out.append(Comparison("control_pid_lanes_vs_scalar", work, t_lanes, "robomech scalar DOF-specialised kernel",
+                          t_fast))
+    out.append(Comparison("control_pid_fast_vs_generic", work, t_fast, "robomech generic n-joint kernel", t_gen))
     return out
 
 
@@ -154,8 +160,8 @@ def bench_adaptive_cost(quick: bool) -> list[Comparison]:
     """MRAC and hybrid on the same batch, relative to PID (issue target: at most 2x PID's time)."""
     n_scen, t_end = (100, 6.0) if quick else (1000, 10.0)
     pid = _robomech(n_scen, t_end, "pid")
-    _robomech(2, 0.01, "mrac")()
-    _robomech(2, 0.01, "hybrid")()
+    for fam in ("pid", "mrac", "hybrid"):
+        _robomech(2, 0.01, fam, "lanes")()  # compile / load the cache outside the timing
     t_pid = median_time(pid, repeats=3 if quick else 1, warmup=0)
     out = []
     for fam in ("mrac", "hybrid"):

@@ -176,33 +176,26 @@ def solve_spd(n, M, S, rb, rout, L):
 
 
 @nb.njit(cache=True, inline="always")
+def ref_point(kind, T, om, q0, qf, amp, t):
+    """One joint's reference ``(r, rd, rdd)`` at ``t`` (every kernel computes references through this)."""
+    if kind == REF_STEP:
+        return qf, 0.0, 0.0
+    if kind == REF_QUINTIC:
+        if t >= T:
+            return qf, 0.0, 0.0
+        s = t / T
+        d = qf - q0
+        return (q0 + d * (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5),
+                d * (30 * s ** 2 - 60 * s ** 3 + 30 * s ** 4) / T,
+                d * (60 * s - 180 * s ** 2 + 120 * s ** 3) / (T * T))
+    return qf + amp * math.sin(om * t), amp * om * math.cos(om * t), -amp * om * om * math.sin(om * t)
+
+
+@nb.njit(cache=True, inline="always")
 def reference(n, kind, R, t, S):
     """Reference r, rd, rdd at t into rows R_R, R_RD, R_RDD of S."""
-    T = R[0]
-    om = R[1]
     for i in range(n):
-        q0 = R[2 + i]
-        qf = R[2 + n + i]
-        amp = R[2 + 2 * n + i]
-        if kind == REF_STEP:
-            S[R_R, i] = qf
-            S[R_RD, i] = 0.0
-            S[R_RDD, i] = 0.0
-        elif kind == REF_QUINTIC:
-            if t >= T:
-                S[R_R, i] = qf
-                S[R_RD, i] = 0.0
-                S[R_RDD, i] = 0.0
-            else:
-                s = t / T
-                d = qf - q0
-                S[R_R, i] = q0 + d * (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5)
-                S[R_RD, i] = d * (30 * s ** 2 - 60 * s ** 3 + 30 * s ** 4) / T
-                S[R_RDD, i] = d * (60 * s - 180 * s ** 2 + 120 * s ** 3) / (T * T)
-        else:
-            S[R_R, i] = qf + amp * math.sin(om * t)
-            S[R_RD, i] = amp * om * math.cos(om * t)
-            S[R_RDD, i] = -amp * om * om * math.sin(om * t)
+        S[R_R, i], S[R_RD, i], S[R_RDD, i] = ref_point(kind, R[0], R[1], R[2 + i], R[2 + n + i], R[2 + 2 * n + i], t)
 
 
 @nb.njit(cache=True, inline="always")

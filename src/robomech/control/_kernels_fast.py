@@ -71,32 +71,8 @@ def covers(n: int, kind: int) -> bool:
 
 @nb.njit(cache=True, inline="always")
 def _reference(n, kind, R, t, S, o_r, o_rd, o_rdd):
-    # the generic kernel's formulas, operation for operation (bit-identical references)
-    T = R[0]
-    om = R[1]
     for i in range(n):
-        q0 = R[2 + i]
-        qf = R[2 + n + i]
-        amp = R[2 + 2 * n + i]
-        if kind == K.REF_STEP:
-            S[o_r + i] = qf
-            S[o_rd + i] = 0.0
-            S[o_rdd + i] = 0.0
-        elif kind == K.REF_QUINTIC:
-            if t >= T:
-                S[o_r + i] = qf
-                S[o_rd + i] = 0.0
-                S[o_rdd + i] = 0.0
-            else:
-                s = t / T
-                d = qf - q0
-                S[o_r + i] = q0 + d * (10 * s ** 3 - 15 * s ** 4 + 6 * s ** 5)
-                S[o_rd + i] = d * (30 * s ** 2 - 60 * s ** 3 + 30 * s ** 4) / T
-                S[o_rdd + i] = d * (60 * s - 180 * s ** 2 + 120 * s ** 3) / (T * T)
-        else:
-            S[o_r + i] = qf + amp * math.sin(om * t)
-            S[o_rd + i] = amp * om * math.cos(om * t)
-            S[o_rdd + i] = -amp * om * om * math.sin(om * t)
+        S[o_r + i], S[o_rd + i], S[o_rdd + i] = K.ref_point(kind, R[0], R[1], R[2 + i], R[2 + n + i], R[2 + 2 * n + i], t)
 
 
 @nb.njit(cache=True, inline="always")

@@ -32,6 +32,7 @@ so a payload sweep is one object with a leading batch axis.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -177,7 +178,7 @@ class PlanarArm:
         A0 = (self.masses[:, None, None] * lev[:n, :, None] * lev[:n, None, :]).sum(0) + np.diag(self.inertia)
         b0 = (self.masses[:, None] * lev[:n]).sum(0)
         Ap = np.outer(self.lengths, self.lengths)
-        iu = np.triu_indices(n)
+        iu = _triu(n)
         A = A0[iu] + pay[..., None] * Ap[iu]
         b = b0 + pay[..., None] * self.lengths
         fv = np.broadcast_to(self.viscous, pay.shape + (n,))
@@ -257,11 +258,20 @@ class PlanarArm:
 
 # ---------------------------------------------------------------------- functions of Theta
 
+@lru_cache(maxsize=None)
+def _triu(n: int):
+    # upper-triangle indices, row-major (the order of Theta's inertia block); read-only, shared
+    iu = np.triu_indices(n)
+    for a in iu:
+        a.flags.writeable = False
+    return iu
+
+
 def _split_theta(n: int, theta: np.ndarray):
     na = n * (n + 1) // 2
     theta = np.asarray(theta, dtype=float)
     A = np.zeros(theta.shape[:-1] + (n, n))
-    iu = np.triu_indices(n)
+    iu = _triu(n)
     A[..., iu[0], iu[1]] = theta[..., :na]
     A[..., iu[1], iu[0]] = theta[..., :na]
     return A, theta[..., na:na + n], theta[..., na + n:na + 2 * n], theta[..., na + 2 * n:na + 3 * n]

@@ -17,9 +17,14 @@ import numpy as np
 
 from robomech.control import _kernels as K
 from robomech.control import _kernels_fast as KF
+from robomech.control import _kernels_lanes as KL
 from robomech.control.controllers import estimate_size
 from robomech.control.plants import PlanarArm
 from robomech.core.errors import ConfigError, IntegrationError, SimulationDivergedError
+
+
+#: smallest number of lane-eligible scenarios for which ``kernel="auto"`` uses the lane kernel
+LANES_MIN_BATCH = 4 * KL.LN
 
 
 @dataclass(frozen=True)
@@ -83,6 +88,12 @@ class SimResult:
         return np.asarray(a).reshape(tuple(self.grid_shape) + np.asarray(a).shape[1:])
 
 
+def _body_key(arm: PlanarArm):
+    # everything theta() reads except the payload
+    return (arm.masses.tobytes(), arm.lengths.tobytes(), arm.com.tobytes(), arm.inertia.tobytes(),
+            np.asarray(arm.viscous).tobytes(), np.asarray(arm.coulomb).tobytes())
+
+
 def _pack(scenarios):
     n = scenarios[0].arm.n
     B = len(scenarios)
@@ -98,19 +109,22 @@ def _pack(scenarios):
     X0 = np.zeros((B, K.n_state(n)))
     nest = np.empty(B, np.int64)
     cache = {}
+    bodies = {}  # arms equal but for the payload share one batched theta() call
     for b, sc in enumerate(scenarios):
         if sc.arm.n != n:
             raise ConfigError(f"scenarios[{b}].arm.n", sc.arm.n, "", f"all scenarios of a batch need n = {n}")
         if sc.arm.payload.ndim != 0:
             raise ConfigError(f"scenarios[{b}].arm.payload", sc.arm.payload.shape, "", "one payload per scenario")
         kinds[b] = sc.controller.kind
-        th[b] = sc.arm.theta()
+        entry = bodies.setdefault(_body_key(sc.arm), (sc.arm, [], []))
+        entry[1].append(b)
+        entry[2].append(float(sc.arm.payload))
         grav[b] = sc.arm.gravity
         ceps[b] = sc.arm.coulomb_eps
         # packing depends only on the controller and n, which is common to the batch
         if id(sc.controller) not in cache:
-            cache[id(sc.controller)] = sc.controller.pack(sc.arm)
-        G[b], est0 = cache[id(sc.controller)]
+            cache[id(sc.controller)] = sc.controller.pack(sc.arm) + (estimate_size(sc.controller, sc.arm),)
+        G[b], est0, nest[b] = cache[id(sc.controller)]
         Rk[b], R[b] = sc.reference.pack(n)
         na = np.asarray(sc.noise_amp, dtype=float)
         R[b, 2 + 3 * n:2 + 4 * n] = np.full(n, float(na)) if na.ndim == 0 else na.reshape(n)
@@ -120,7 +134,8 @@ def _pack(scenarios):
         X0[b, 0:n] = R[b, 2:2 + n]
         X0[b, 4 * n:5 * n] = R[b, 2:2 + n]
         X0[b, 6 * n:6 * n + P] = est0
-        nest[b] = estimate_size(sc.controller, sc.arm)
+    for arm, rows, pays in bodies.values():
+        th[rows] = arm.theta(payload=np.array(pays))
     return n, P, kinds, th, grav, ceps, G, Rk, R, X0, nest
 
 
@@ -184,11 +199,17 @@ def simulate(arm_or_scenarios, controllers=None, references=None, *, t_end: floa
     on_divergence : {"raise", "record"}
         Raise :class:`SimulationDivergedError` for the earliest divergence, or record it in
         ``diverged``/``failures`` (traces after the failure are left at zero).
-    kernel : {"auto", "generic"}
-        ``"auto"`` runs the DOF-specialised kernels of :mod:`robomech.control._kernels_fast` for the
-        scenarios they cover (1-3 joints; PID, PD + gravity, computed torque, Horowitz and Sadegh MRAC,
-        the hybrid) and the generic n-joint kernel for the others; ``"generic"`` forces the generic
-        kernel for every scenario (the two agree to rounding, rtol 1e-12).
+    kernel : {"auto", "lanes", "scalar", "generic"}
+        ``"lanes"`` runs the lane-batched kernel of :mod:`robomech.control._kernels_lanes` (16
+        scenarios per SIMD block) for the scenarios it covers (1-3 joints; PID, PD + gravity,
+        computed torque, Horowitz and Sadegh MRAC, the hybrid; no measurement noise), the scalar
+        DOF-specialised kernel of :mod:`robomech.control._kernels_fast` for the other 1-3 joint
+        scenarios of those laws, and the generic n-joint kernel for the rest. ``"auto"`` does the
+        same when at least ``LANES_MIN_BATCH`` scenarios are lane-eligible (a lane variant costs
+        20-40 s to compile on first use, cached afterwards), else uses ``"scalar"``: the scalar
+        fast kernel where it applies, the generic one elsewhere. ``"generic"`` forces the generic
+        kernel for every scenario. All agree to rounding (rtol 1e-12; the lane kernel's polynomial
+        trigonometry and tanh are within ~2 ulp of libm).
 
     Returns
     -------
@@ -208,8 +229,8 @@ def simulate(arm_or_scenarios, controllers=None, references=None, *, t_end: floa
         raise ConfigError("record_every", record_every, "steps", "must be a positive integer")
     if on_divergence not in ("raise", "record"):
         raise ConfigError("on_divergence", on_divergence, "", "must be 'raise' or 'record'")
-    if kernel not in ("auto", "generic"):
-        raise ConfigError("kernel", kernel, "", "must be 'auto' or 'generic'")
+    if kernel not in ("auto", "lanes", "scalar", "generic"):
+        raise ConfigError("kernel", kernel, "", "must be 'auto', 'lanes', 'scalar' or 'generic'")
     nsteps = int(round(t_end / dt))
     if abs(nsteps * dt - t_end) > 1e-9 * t_end:
         raise ConfigError("dt", dt, "s", f"must divide t_end = {t_end:g} s")
@@ -221,9 +242,12 @@ def simulate(arm_or_scenarios, controllers=None, references=None, *, t_end: floa
     rec_x = np.zeros((B, nrec, X0.shape[1]))
     rec_tau = np.zeros((B, nrec, n))
     fail = np.full((B, 4), -1.0)
-    fast = np.array([kernel == "auto" and KF.covers(n, k) and np.isfinite(X0[b]).all() for b, k in enumerate(kinds)],
-                    dtype=bool)
-    for kern, sel in ((KF.simulate_batch, fast), (K.simulate_batch, ~fast)):
+    finite = np.isfinite(X0).all(axis=1)
+    lanes = finite & KL.lane_eligible(n, kinds, R) if kernel in ("auto", "lanes") else np.zeros(B, bool)
+    if kernel == "auto" and lanes.sum() < LANES_MIN_BATCH:
+        lanes[:] = False
+    fast = finite & ~lanes & np.array([kernel != "generic" and KF.covers(n, k) for k in kinds], dtype=bool)
+    for kern, sel in ((KL.simulate_batch, lanes), (KF.simulate_batch, fast), (K.simulate_batch, ~(fast | lanes))):
         if not sel.any():
             continue
         if sel.all():

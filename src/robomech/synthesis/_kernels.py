@@ -20,47 +20,13 @@ import math
 import numba as nb
 import numpy as np
 
+from robomech.core.fastmath import SINCOS_MAX_ARG, sincos, sincos_branchless  # noqa: F401 (re-exported)
+
 # No fastmath: reassociation would let the parallel and serial drivers (and different
 # populations) round differently; results must be bit-identical however they are run.
 
 _OFF1 = 2.0 * math.pi / 3.0
 _OFF2 = 4.0 * math.pi / 3.0
-
-
-# fdlibm's split of pi/2 (Cody-Waite reduction) and its sin/cos kernel polynomials on [-pi/4, pi/4]
-_PIO2_1 = 1.57079632673412561417e+00
-_PIO2_2 = 6.07710050630396597660e-11
-_PIO2_3 = 2.02226624871116645580e-21
-_TWO_OVER_PI = 6.36619772367581382433e-01
-_S1, _S2, _S3 = -1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04
-_S4, _S5, _S6 = 2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10
-_C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05
-_C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11
-
-#: |angle| up to which sincos is accurate to about 1 ulp (the reduction keeps ~1e-21 of pi/2)
-SINCOS_MAX_ARG = 1.0e5
-
-
-@nb.njit(cache=True, inline="always")
-def sincos(x):
-    """(sin x, cos x) with one shared range reduction; libm accuracy for |x| <= SINCOS_MAX_ARG.
-
-    One range reduction for both values: about 1.7x cheaper than two libm calls here (the pose
-    trigonometry was the largest single cost of the GCI kernel).
-    """
-    k = math.floor(x * _TWO_OVER_PI + 0.5)
-    r = ((x - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
-    z = r * r
-    sn = r + r * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
-    cs = 1.0 - (0.5 * z - z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6))))))
-    q = int(k) & 3
-    if q == 0:
-        return sn, cs
-    if q == 1:
-        return cs, -sn
-    if q == 2:
-        return -sn, -cs
-    return -cs, sn
 
 
 @nb.njit(cache=True, inline="always")
@@ -556,23 +522,6 @@ def trace_kernel(rp, rb, L, a1, a2, stroke, branch, cos_lim, C, q, out):
                     t += inv[i, a] * C[n, a, b] * inv[i, b]
         out[n] = t
     return bad
-
-
-@nb.njit(cache=True, inline="always")
-def sincos_branchless(x):
-    """:func:`sincos` with the quadrant chosen by selects (same bits; vectorisable)."""
-    k = math.floor(x * _TWO_OVER_PI + 0.5)
-    r = ((x - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
-    z = r * r
-    sn = r + r * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
-    cs = 1.0 - (0.5 * z - z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6))))))
-    q = np.int64(k)
-    swap = (q & 1) != 0
-    s_ = cs if swap else sn
-    c_ = sn if swap else cs
-    s_ = -s_ if (q & 2) != 0 else s_
-    c_ = -c_ if ((q + 1) & 2) != 0 else c_
-    return s_, c_
 
 
 _TRIG_BLOCK = 4096

@@ -1,0 +1,163 @@
+"""The lane-batched kernel (16 scenarios per SIMD block) equals the generic n-joint kernel (rtol 1e-12).
+
+Each (n, law, gravity, Coulomb friction) combination is its own compiled kernel (20-40 s cold, then
+cached), so the default suite covers the three the performance target uses (3-DOF PID, Horowitz
+MRAC, Sadegh hybrid) plus one with gravity and friction; the rest are slow-marked.
+"""
+
+import numpy as np
+import pytest
+
+from robomech.control import _kernels_lanes as KL
+from robomech.control.controllers import PID, ComputedTorque, HorowitzMRAC, PDGravity, Robustness, SadeghMRAC, hybrid
+from robomech.control.plants import PlanarArm, preset
+from robomech.control.references import Quintic, Sine, Step
+from robomech.control.simulate import LANES_MIN_BATCH, Scenario, simulate
+
+
+def _close(a, b, what):
+    scale = max(1.0, float(np.abs(b).max()))
+    err = float(np.abs(a - b).max())
+    assert err <= 1e-12 * scale, f"{what}: lanes vs generic differ by {err:.3g} (scale {scale:.3g})"
+
+
+def _compare(scen, t_end=1.0, **kw):
+    lanes = simulate(scen, t_end=t_end, dt=1e-3, record_every=20, check_step=False, kernel="lanes", **kw)
+    gen = simulate(scen, t_end=t_end, dt=1e-3, record_every=20, check_step=False, kernel="generic", **kw)
+    for name in ("q", "qd", "tau", "q_model", "theta_hat"):
+        for b in range(len(scen)):
+            _close(getattr(lanes, name)[b], getattr(gen, name)[b],
+                   f"scenario {b} ({scen[b].controller.name}, {scen[b].reference.name}) {name}")
+    return lanes, gen
+
+
+def _refs(rng, n, count):
+    out = []
+    for i in range(count):
+        start = rng.uniform(-0.5, 0.5, n)
+        out.append([Step(rng.uniform(-1, 1, n), start=start),
+                    Quintic(rng.uniform(-1, 1, n), start=start, duration=0.6),
+                    Sine(offset=rng.uniform(-0.5, 0.5, n), amplitude=rng.uniform(0, 0.5, n), omega=rng.uniform(0.5, 3))
+                    ][i % 3])
+    return out
+
+
+def _arms(rng, base, count, payload_max=8.0):
+    return [base.with_payload(float(m)) for m in rng.uniform(0, payload_max, count)]
+
+
+def _controllers(family, nominal, rng):
+    n = nominal.n
+    common = dict(kp=rng.uniform(4, 12), ki=rng.uniform(0.5, 3), kd=rng.uniform(3, 8), fp=rng.uniform(1, 6),
+                  fv=rng.uniform(0.5, 3), lam=rng.uniform(1, 3), nominal=nominal)
+    th0 = nominal.theta()
+    box = Robustness(lower=th0 - 0.3 * np.abs(th0) - 0.05, upper=th0 + 0.3 * np.abs(th0) + 0.05)
+    if family == "pid":
+        return [PID(kp=rng.uniform(20, 80), ki=rng.uniform(1, 20), kd=rng.uniform(5, 15), tau_max=rng.uniform(15, 60)),
+                PID(kp=30.0, ki=5.0, kd=8.0)]
+    if family == "mrac":
+        return [HorowitzMRAC(km=rng.uniform(0.5, 3), kn=rng.uniform(0, 1), tau_max=40.0, **common),
+                HorowitzMRAC(km=2.0, kn=0.5, robustness=Robustness(sigma=0.3, deadzone=0.02), outer="pid", **common)]
+    if family == "hybrid":
+        return [hybrid(n, gamma=rng.uniform(0.2, 2), robustness=Robustness(sigma=0.1), **common),
+                SadeghMRAC(gamma=rng.uniform(0.2, 2), robustness=box, tau_max=60.0, **common)]
+    return [ComputedTorque(kp=rng.uniform(10, 40), kd=rng.uniform(5, 12), ki=rng.uniform(0, 5), tau_max=80.0),
+            PDGravity(kp=rng.uniform(20, 60), kd=rng.uniform(5, 15))]
+
+
+@pytest.mark.parametrize("family", ["pid", "mrac", "hybrid"])
+def test_lanes_equal_generic_on_the_3dof_arm(family, rng):
+    # 21 scenarios: one full block and a partial one (idle lanes), three reference kinds per block
+    base = preset("thesis-3dof")
+    ctrls = _controllers(family, base, rng)
+    scen = [Scenario(a, ctrls[i % 2], r) for i, (a, r) in enumerate(zip(_arms(rng, base, 21), _refs(rng, 3, 21)))]
+    assert all(KL.covers(3, s.controller.kind) for s in scen)
+    lanes, gen = _compare(scen)
+    assert np.abs(gen.q - gen.q[:, :1]).max() > 0.1  # the arms moved
+    if family != "pid":
+        assert np.abs(gen.theta_hat - gen.theta_hat[:, :1]).max() > 1e-6  # and the estimates adapted
+
+
+def test_lanes_with_gravity_and_coulomb_friction(rng):
+    m = rng.uniform(0.5, 3.0, 2)
+    ln = rng.uniform(0.2, 0.6, 2)
+    base = PlanarArm(m, ln, 0.5 * ln, 0.1 * m * ln ** 2, gravity=9.81, viscous=rng.uniform(0, 0.5, 2),
+                     coulomb=rng.uniform(0.05, 0.3, 2))
+    ctrls = _controllers("pid", base, rng)
+    scen = [Scenario(a, ctrls[i % 2], r) for i, (a, r) in enumerate(zip(_arms(rng, base, 18), _refs(rng, 2, 18)))]
+    _compare(scen)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n", [1, 2, 3])
+@pytest.mark.parametrize("family", ["pid", "mrac", "hybrid", "model-based"])
+def test_lanes_equal_generic_every_law_and_size(n, family, rng):
+    m = rng.uniform(0.5, 3.0, n)
+    ln = rng.uniform(0.2, 0.6, n)
+    for gravity, friction in ((False, False), (True, True)):
+        base = PlanarArm(m, ln, 0.5 * ln, 0.1 * m * ln ** 2, gravity=9.81 if gravity else 0.0,
+                         viscous=rng.uniform(0, 0.5, n) if friction else None,
+                         coulomb=rng.uniform(0.05, 0.3, n) if friction else None)
+        ctrls = _controllers(family, base.with_payload(0.0), rng)
+        scen = [Scenario(a, ctrls[i % 2], r) for i, (a, r) in enumerate(zip(_arms(rng, base, 20), _refs(rng, n, 20)))]
+        _compare(scen)
+
+
+def test_a_diverging_lane_is_rerun_and_reported_like_the_generic_kernel(rng, monkeypatch):
+    base = preset("thesis-3dof")
+    good = [Scenario(a, PID(kp=30.0, ki=5.0, kd=8.0), Step([1.0, 0.5, 0.25])) for a in _arms(rng, base, 17)]
+    bad = Scenario(base.with_payload(1.0), PID(kp=1e7, kd=1e5), Step([1.0, 0.5, 0.25]))
+    scen = good[:5] + [bad] + good[5:]
+    kw = dict(t_end=0.5, dt=1e-3, record_every=10, check_step=False, xmax=1e9, on_divergence="record")
+    seen = _spy_on_reruns(monkeypatch)
+    lanes = simulate(scen, kernel="lanes", **kw)
+    assert seen == [1]
+    gen = simulate(scen, kernel="generic", **kw)
+    assert lanes.diverged.tolist() == gen.diverged.tolist() == [b == 5 for b in range(len(scen))]
+    f, g = lanes.failures[0], gen.failures[0]
+    assert {k: v for k, v in f.items() if k != "value"} == {k: v for k, v in g.items() if k != "value"}
+    # the value is read on a trajectory that grows by orders of magnitude per step, which amplifies
+    # the kernels' rounding differences; time, variable and joint above are exact
+    assert f["value"] == pytest.approx(g["value"], rel=1e-6)
+    for b in range(len(scen)):
+        _close(lanes.q[b], gen.q[b], f"scenario {b} q")  # the healthy lanes of that block are untouched
+    with pytest.raises(Exception, match="diverged|Diverged"):
+        simulate(scen, kernel="lanes", **dict(kw, on_divergence="raise"))
+
+
+def _spy_on_reruns(monkeypatch):
+    from robomech.control import _kernels_fast as KF
+
+    seen = []
+    real = KF.simulate_batch
+
+    def spy(n, kinds, *args):
+        seen.append(len(kinds))
+        return real(n, kinds, *args)
+
+    monkeypatch.setattr(KF, "simulate_batch", spy)
+    return seen
+
+
+def test_an_angle_beyond_the_polynomial_range_goes_to_the_scalar_kernel(monkeypatch):
+    # a sine reference with omega t up to 2e5 rad: past the sincos reduction's range (1e5)
+    base = preset("thesis-1dof")
+    scen = [Scenario(base, PID(kp=20.0, kd=5.0), Sine(offset=[0.2], amplitude=[1e-6], omega=om))
+            for om in (1.0, 1e5, 2.0)]
+    seen = _spy_on_reruns(monkeypatch)
+    lanes, gen = _compare(scen, t_end=2.0)
+    assert seen == [1]  # that one scenario, rerun by the scalar kernel
+    assert not lanes.diverged.any()
+
+
+def test_auto_uses_lanes_only_for_large_batches(rng):
+    base = preset("thesis-1dof")
+    few = [Scenario(a, PID(kp=20.0, kd=5.0), Step([0.5])) for a in _arms(rng, base, 3)]
+    KL._ENTRY.clear()
+    simulate(few, t_end=0.05, dt=1e-3, check_step=False)
+    assert not KL._ENTRY
+    many = [Scenario(a, PID(kp=20.0, kd=5.0), Step([0.5])) for a in _arms(rng, base, LANES_MIN_BATCH)]
+    auto = simulate(many, t_end=0.05, dt=1e-3, check_step=False)
+    scalar = simulate(many, t_end=0.05, dt=1e-3, check_step=False, kernel="scalar")
+    assert (1, PID(kp=1.0).kind, False, False) in KL._ENTRY
+    _close(auto.q, scalar.q, "auto vs scalar q")
