@@ -59,7 +59,9 @@ def _controllers(family, nominal, rng):
         return [HorowitzMRAC(km=rng.uniform(0.5, 3), kn=rng.uniform(0, 1), tau_max=40.0, **common),
                 HorowitzMRAC(km=2.0, kn=0.5, robustness=Robustness(sigma=0.3, deadzone=0.02), outer="pid", **common)]
     if family == "hybrid":
-        return [hybrid(n, gamma=rng.uniform(0.2, 2), robustness=Robustness(sigma=0.1), **common),
+        # the 1-DOF hybrid is Horowitz-based (thesis Fig. 5.4), the others Sadegh-based (Fig. 5.5)
+        adapt = dict(km=rng.uniform(0.5, 3), kn=0.3) if n == 1 else dict(gamma=rng.uniform(0.2, 2))
+        return [hybrid(n, robustness=Robustness(sigma=0.1), **adapt, **common),
                 SadeghMRAC(gamma=rng.uniform(0.2, 2), robustness=box, tau_max=60.0, **common)]
     return [ComputedTorque(kp=rng.uniform(10, 40), kd=rng.uniform(5, 12), ki=rng.uniform(0, 5), tau_max=80.0),
             PDGravity(kp=rng.uniform(20, 60), kd=rng.uniform(5, 15))]

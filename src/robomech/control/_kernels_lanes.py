@@ -622,7 +622,7 @@ def _stage_mrac(n, kind, grav_on, fric_on, final, X, XT, XN, ACC, IN, OUT, SC, T
 
 def _stage(n, kind, grav_on, fric_on, final, X, XT, XN, ACC, IN, OUT, SC, TA, DTH, first, c, dt6):
     """One RK4 stage of every lane under the law ``kind`` (jitted code only; see _stage_for)."""
-    raise NotImplementedError("_stage is called from jitted code only")
+    raise TypeError("_stage runs inside jitted code only: its implementation is chosen by _stage_for while typing")
 
 
 @overload(_stage, prefer_literal=True)
