@@ -571,8 +571,8 @@ def _stage_model_based(n, kind, grav_on, fric_on, final, X, XT, XN, ACC, IN, OUT
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _stage_mrac(n, kind, grav_on, fric_on, final, X, XT, XN, ACC, IN, OUT, SC, TA, DTH, first, c, dt6):
-    # Horowitz's or Sadegh's model-following MRAC (with either outer law: the hybrid too) in four
-    # vectorised passes: per-lane model following; the estimate entries' torque and rates (entries
+    # Horowitz's or Sadegh's model-following MRAC (with either outer law: the hybrid too) in five
+    # vectorised passes: per-lane trigonometry; model following; the estimate entries' torque and rates (entries
     # outer, lanes inner); per-lane friction columns, limits and plant; the estimate updates. One
     # fused lane loop left the entry loops rolled inside it, which kept it scalar.
     nb.literally(n)
@@ -589,7 +589,10 @@ def _stage_mrac(n, kind, grav_on, fric_on, final, X, XT, XN, ACC, IN, OUT, SC, T
             SC[(S_CPH + i) * LN + l] = cph[i]
             SC[(S_TQ + i) * LN + l] = tq[i]
         SC[S_BIG * LN + l] = 1.0 if big else 0.0
-        _model_following(n, final, X, XT, XN, ACC, IN, SC, TA, l, r, q, qd, st)
+    # (a separate loop: with the model following in the trigonometry's loop LLVM left both scalar)
+    for l in range(LN):
+        _model_following(n, final, X, XT, XN, ACC, IN, SC, TA, l, _v3(IN, R_R, n, l), _v3(XT, 0, n, l),
+                         _v3(XT, n, n, l), st)
     if kind == HOROWITZ:
         _horowitz_rates(n, XT, SC, TA, DTH)
     else:
