@@ -176,6 +176,17 @@ def solve_spd(n, M, S, rb, rout, L):
 
 
 @nb.njit(cache=True, inline="always")
+def moved_states(n, kind):
+    """Number of leading states the law ``kind`` moves (the fast and lane kernels integrate only
+    these; the others stay at their initial values)."""
+    if kind == HOROWITZ:
+        return 6 * n + n * (n + 1) // 2 + n * (n * (n + 1) // 2)
+    if kind == SADEGH:
+        return 6 * n + n * (n + 1) // 2 + 3 * n
+    return 3 * n
+
+
+@nb.njit(cache=True, inline="always")
 def ref_point(kind, T, om, q0, qf, amp, t):
     """One joint's reference ``(r, rd, rdd)`` at ``t`` (every kernel computes references through this)."""
     if kind == REF_STEP:

@@ -391,12 +391,7 @@ def _sim_fast(n, kind, th_true, grav, ceps, G, Rk, R, x0, dt, nsteps, rec_every,
     nb.literally(n)
     nx = x0.size
     P = nx - 6 * n
-    if kind == HOROWITZ:
-        m = 6 * n + n * (n + 1) // 2 + n * (n * (n + 1) // 2)
-    elif kind == SADEGH:
-        m = 6 * n + n * (n + 1) // 2 + 3 * n
-    else:
-        m = 3 * n
+    m = K.moved_states(n, kind)
     x = x0[:m].copy()
     xt = np.empty(m)
     kk = np.empty((4, m))
@@ -482,12 +477,7 @@ def rhs_single(n, kind, th_true, grav, ceps, G, Rk, R, t, x):
     operations as the literal-``n`` specialisations of the simulator).
     """
     nx = x.size
-    if kind == HOROWITZ:
-        m = 6 * n + n * (n + 1) // 2 + n * (n * (n + 1) // 2)
-    elif kind == SADEGH:
-        m = 6 * n + n * (n + 1) // 2 + 3 * n
-    else:
-        m = 3 * n
+    m = K.moved_states(n, kind)
     dx = np.zeros((1, nx))
     tau = np.empty(n)
     S = np.zeros(N_SCRATCH)

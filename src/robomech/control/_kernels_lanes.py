@@ -44,8 +44,6 @@ from robomech.control import _kernels_fast as KF
 from robomech.core.fastmath import SINCOS_MAX_ARG, sincos_branchless, tanh_branchless
 
 PID, PD_GRAVITY, COMPUTED_TORQUE, HOROWITZ, SADEGH = K.PID, K.PD_GRAVITY, K.COMPUTED_TORQUE, K.HOROWITZ, K.SADEGH
-LANE_KINDS = (PID, PD_GRAVITY, COMPUTED_TORQUE, HOROWITZ, SADEGH)
-MAX_LANE_N = 3
 
 #: scenarios per block (two AVX-512 vectors of doubles)
 LN = 16
@@ -79,19 +77,8 @@ N_TA = 8
 RERUN = -2.0                  # fail[b, 0] of a lane left to the scalar kernel
 
 
-def covers(n: int, kind: int) -> bool:
-    """Whether the lane kernel handles an ``n``-joint arm under controller ``kind`` (noise aside)."""
-    return 1 <= n <= MAX_LANE_N and int(kind) in LANE_KINDS
-
-
-@nb.njit(cache=True, inline="always")
-def _n_moved(n, kind):
-    # states the law moves (the others stay at their initial values)
-    if kind == HOROWITZ:
-        return 6 * n + n * (n + 1) // 2 + n * (n * (n + 1) // 2)
-    if kind == SADEGH:
-        return 6 * n + n * (n + 1) // 2 + 3 * n
-    return 3 * n
+#: the laws and sizes the lane kernel handles are those of the scalar fast kernel (noise aside)
+covers = KF.covers
 
 
 @nb.njit(cache=True, inline="always")
@@ -434,7 +421,7 @@ def _estimates_update(n, kind, final, X, XT, XN, ACC, IN, OUT, SC, DTH, first, c
     P = _est_size(n)
     og = R_G + 7 * n + 6
     sig, pr, fz, xm, sk = _row(R_G + 7 * n), _row(R_G + 7 * n + 5), _row(S_FROZEN), _row(R_XMAX), _row(O_STICKY)
-    for cc in range(_n_moved(n, kind) - 6 * n):
+    for cc in range(K.moved_states(n, kind) - 6 * n):
         x, d = _row(6 * n + cc), _row(cc)
         gm, lo_, hi_, t0 = _row(og + cc), _row(og + P + cc), _row(og + 2 * P + cc), _row(og + 3 * P + cc)
         for l in range(LN):
@@ -694,19 +681,15 @@ def _count_bad(OUT):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _stop(OUT):
-    # the flagged lanes are no longer alive (they are rerun by the scalar kernel)
+def _stop(OUT, Lb):
+    # the flagged lanes are no longer alive (they are rerun by the scalar kernel); returns how many
+    # of the block's Lb scenarios still run
+    alive = 0
     for l in range(LN):
         if OUT[O_STICKY * LN + l] != 0.0:
             OUT[O_ALIVE * LN + l] = 0.0
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _alive(OUT, Lb):
-    count = 0
-    for l in range(Lb):
-        count += OUT[O_ALIVE * LN + l] != 0.0
-    return count
+        alive += l < Lb and OUT[O_ALIVE * LN + l] != 0.0
+    return alive
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -718,7 +701,7 @@ def _run_block(n, kind, grav_on, fric_on, idx, th_true, grav, ceps, G, Rk, R, X0
     nb.literally(fric_on)
     Lb = idx.size
     nx = X0.shape[1]
-    m = _n_moved(n, kind)
+    m = K.moved_states(n, kind)
     # one buffer, each array starting on a 64-byte boundary (a vector load never straddles lines)
     sizes = (MX * LN, MX * LN, MX * LN, MX * LN, N_IN * LN, N_OUT * LN, N_SC * LN, N_TA * LN, MX * LN)
     buf = np.zeros(sum(sizes) + 8)
@@ -779,11 +762,9 @@ def _run_block(n, kind, grav_on, fric_on, idx, th_true, grav, ceps, G, Rk, R, X0
                 _stage(n, kind, grav_on, fric_on, False, X, XT, XN, ACC, IN, OUT, SC, TA, DTH, stage == 0, c, dt6)
             XT, XN = XN, XT
             if stage == 0:
-                if _count_bad(OUT) > 0:
-                    _stop(OUT)
-                    if _alive(OUT, Lb) == 0:
-                        last = True
-                        break
+                if _count_bad(OUT) > 0 and _stop(OUT, Lb) == 0:
+                    last = True
+                    break
                 if step % rec_every == 0 and step // rec_every < nrec:
                     ri = step // rec_every
                     for l in range(Lb):
@@ -799,10 +780,8 @@ def _run_block(n, kind, grav_on, fric_on, idx, th_true, grav, ceps, G, Rk, R, X0
                     break
         if last:
             break
-        if _count_bad(OUT) > 0:
-            _stop(OUT)
-            if _alive(OUT, Lb) == 0:
-                break
+        if _count_bad(OUT) > 0 and _stop(OUT, Lb) == 0:
+            break
     # stopped lanes: marked for the rerun by the scalar kernel (simulate_batch), which then records
     # the exact failure
     for l in range(Lb):

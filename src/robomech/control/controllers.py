@@ -48,7 +48,7 @@ Robustness (all adaptive laws, :class:`Robustness`)
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
