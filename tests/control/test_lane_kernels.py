@@ -1,9 +1,13 @@
 """The lane-batched kernel (16 scenarios per SIMD block) equals the generic n-joint kernel (rtol 1e-12).
 
-Each (n, law, gravity, Coulomb friction) combination is its own compiled kernel (20-40 s cold, then
-cached), so the default suite covers the three the performance target uses (3-DOF PID, Horowitz
-MRAC, Sadegh hybrid) plus one with gravity and friction; the rest are slow-marked.
+Each (n, law, robustness terms, gravity, Coulomb friction) combination is its own compiled kernel
+(20-45 s cold, then cached), so the default suite covers the ones the performance target uses
+(3-DOF PID, Horowitz MRAC, Sadegh hybrid, each adaptive law with and without robustness terms)
+plus one with gravity and friction; the rest are slow-marked.
 """
+
+import importlib.util
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -46,6 +50,11 @@ def _arms(rng, base, count, payload_max=8.0):
     return [base.with_payload(float(m)) for m in rng.uniform(0, payload_max, count)]
 
 
+def _scenarios(arms, ctrls, refs):
+    # every controller meets every reference kind (step, quintic, sine: i % 3)
+    return [Scenario(a, ctrls[(i + i // 3) % len(ctrls)], r) for i, (a, r) in enumerate(zip(arms, refs))]
+
+
 def _controllers(family, nominal, rng):
     n = nominal.n
     common = dict(kp=rng.uniform(4, 12), ki=rng.uniform(0.5, 3), kd=rng.uniform(3, 8), fp=rng.uniform(1, 6),
@@ -59,10 +68,15 @@ def _controllers(family, nominal, rng):
         return [HorowitzMRAC(km=rng.uniform(0.5, 3), kn=rng.uniform(0, 1), tau_max=40.0, **common),
                 HorowitzMRAC(km=2.0, kn=0.5, robustness=Robustness(sigma=0.3, deadzone=0.02), outer="pid", **common)]
     if family == "hybrid":
-        # the 1-DOF hybrid is Horowitz-based (thesis Fig. 5.4), the others Sadegh-based (Fig. 5.5)
+        # the 1-DOF hybrid is Horowitz-based (thesis Fig. 5.4), the others Sadegh-based (Fig. 5.5);
+        # with and without robustness terms (separate compiled variants). The plain one has no torque
+        # limit: with one (50 N m), one 3-DOF case with gravity and Coulomb friction saturated into
+        # switching, where the generic kernel itself turns a 1e-15 payload change into 6e-4 rad
+        # (no 1e-12 comparison is possible there)
         adapt = dict(km=rng.uniform(0.5, 3), kn=0.3) if n == 1 else dict(gamma=rng.uniform(0.2, 2))
         return [hybrid(n, robustness=Robustness(sigma=0.1), **adapt, **common),
-                SadeghMRAC(gamma=rng.uniform(0.2, 2), robustness=box, tau_max=60.0, **common)]
+                SadeghMRAC(gamma=rng.uniform(0.2, 2), robustness=box, tau_max=60.0, **common),
+                hybrid(n, **adapt, **common)]
     return [ComputedTorque(kp=rng.uniform(10, 40), kd=rng.uniform(5, 12), ki=rng.uniform(0, 5), tau_max=80.0),
             PDGravity(kp=rng.uniform(20, 60), kd=rng.uniform(5, 15))]
 
@@ -72,12 +86,26 @@ def test_lanes_equal_generic_on_the_3dof_arm(family, rng):
     # 21 scenarios: one full block and a partial one (idle lanes), three reference kinds per block
     base = preset("thesis-3dof")
     ctrls = _controllers(family, base, rng)
-    scen = [Scenario(a, ctrls[i % 2], r) for i, (a, r) in enumerate(zip(_arms(rng, base, 21), _refs(rng, 3, 21)))]
+    scen = _scenarios(_arms(rng, base, 21), ctrls, _refs(rng, 3, 21))
     assert all(KL.covers(3, s.controller.kind) for s in scen)
     lanes, gen = _compare(scen)
+    if family != "pid":
+        # the laws ran with and without their robustness terms (the variant without leaves them out)
+        kind = ctrls[0].kind
+        assert {(3, kind, True, False, False), (3, kind, False, False, False)} <= set(KL._ENTRY)
     assert np.abs(gen.q - gen.q[:, :1]).max() > 0.1  # the arms moved
     if family != "pid":
         assert np.abs(gen.theta_hat - gen.theta_hat[:, :1]).max() > 1e-6  # and the estimates adapted
+
+
+def test_the_generated_mrac_stages_are_the_generators_output():
+    # _lane_mrac.py is written by tools/gen_lane_mrac.py; an edit to either alone fails here
+    root = Path(__file__).resolve().parents[2]
+    spec = importlib.util.spec_from_file_location("gen_lane_mrac", root / "tools" / "gen_lane_mrac.py")
+    gen = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(gen)
+    assert (root / "src" / "robomech" / "control" / "_lane_mrac.py").read_text() == gen.source(), \
+        "src/robomech/control/_lane_mrac.py is stale: run python tools/gen_lane_mrac.py"
 
 
 def test_lanes_with_gravity_and_coulomb_friction(rng):
@@ -86,7 +114,7 @@ def test_lanes_with_gravity_and_coulomb_friction(rng):
     base = PlanarArm(m, ln, 0.5 * ln, 0.1 * m * ln ** 2, gravity=9.81, viscous=rng.uniform(0, 0.5, 2),
                      coulomb=rng.uniform(0.05, 0.3, 2))
     ctrls = _controllers("pid", base, rng)
-    scen = [Scenario(a, ctrls[i % 2], r) for i, (a, r) in enumerate(zip(_arms(rng, base, 18), _refs(rng, 2, 18)))]
+    scen = _scenarios(_arms(rng, base, 18), ctrls, _refs(rng, 2, 18))
     _compare(scen)
 
 
@@ -101,7 +129,7 @@ def test_lanes_equal_generic_every_law_and_size(n, family, rng):
                          viscous=rng.uniform(0, 0.5, n) if friction else None,
                          coulomb=rng.uniform(0.05, 0.3, n) if friction else None)
         ctrls = _controllers(family, base.with_payload(0.0), rng)
-        scen = [Scenario(a, ctrls[i % 2], r) for i, (a, r) in enumerate(zip(_arms(rng, base, 20), _refs(rng, n, 20)))]
+        scen = _scenarios(_arms(rng, base, 20), ctrls, _refs(rng, n, 20))
         _compare(scen)
 
 
@@ -161,5 +189,5 @@ def test_auto_uses_lanes_only_for_large_batches(rng):
     many = [Scenario(a, PID(kp=20.0, kd=5.0), Step([0.5])) for a in _arms(rng, base, LANES_MIN_BATCH)]
     auto = simulate(many, t_end=0.05, dt=1e-3, check_step=False)
     scalar = simulate(many, t_end=0.05, dt=1e-3, check_step=False, kernel="scalar")
-    assert (1, PID(kp=1.0).kind, False, False) in KL._ENTRY
+    assert (1, PID(kp=1.0).kind, False, False, False) in KL._ENTRY
     _close(auto.q, scalar.q, "auto vs scalar q")

@@ -23,25 +23,30 @@ from robomech.core.bench import Comparison, median_time
 TARGET_S = 2.0
 
 
-def _batch(n_scen: int, family: str):
+def _batch(n_scen: int, family: str, robust: bool = False):
+    from robomech.control.controllers import Robustness, estimate_size
     from robomech.control.plants import preset
     from robomech.control.references import Step
     from robomech.control.simulate import Scenario
-    from robomech.control.tuning import build
+    from robomech.control.tuning import FAMILIES, build
 
     nominal = preset("thesis-3dof")
-    gains = {"kp": 3.0, "ki": 1.0, "kd": 3.0, "gamma": 1.0, "F": 1.0}
-    from robomech.control.tuning import FAMILIES
-
-    ctrl = build(family, {k: gains[k] for k in FAMILIES[family]}, nominal, 30.0)
+    every = {"kp": 3.0, "ki": 1.0, "kd": 3.0, "gamma": 1.0, "F": 1.0}
+    gains = {k: every[k] for k in FAMILIES[family]}
+    robustness = None
+    if robust:
+        # sigma-modification and a projection box (wide: it costs its tests, it does not bind)
+        p = estimate_size(build(family, gains, nominal, 30.0), nominal)
+        robustness = Robustness(lower=np.full(p, -1e3), upper=np.full(p, 1e3), sigma=0.05)
+    ctrl = build(family, gains, nominal, 30.0, robustness)
     pays = np.linspace(0.0, 15.0, n_scen)
     return [Scenario(nominal.with_payload(float(m)), ctrl, Step([1.0, 0.5, 0.25])) for m in pays]
 
 
-def _robomech(n_scen, t_end, family, kernel="auto"):
+def _robomech(n_scen, t_end, family, kernel="auto", robust=False):
     from robomech.control.simulate import simulate
 
-    scen = _batch(n_scen, family)
+    scen = _batch(n_scen, family, robust)
 
     def fn():
         simulate(scen, t_end=t_end, dt=1e-3, record_every=1000, check_step=False, kernel=kernel)
@@ -157,17 +162,24 @@ def bench_pid_batch(quick: bool) -> list[Comparison]:
 
 
 def bench_adaptive_cost(quick: bool) -> list[Comparison]:
-    """MRAC and hybrid on the same batch, relative to PID (issue target: at most 2x PID's time)."""
+    """MRAC and hybrid on the same batch, relative to PID (issue target: at most 2x PID's time).
+
+    The laws as configured by default (no robustness terms) carry the target; the same laws with
+    sigma-modification and projection on (a separate compiled variant) are printed beside them."""
     n_scen, t_end = (100, 6.0) if quick else (1000, 10.0)
     pid = _robomech(n_scen, t_end, "pid")
-    for fam in ("pid", "mrac", "hybrid"):
-        _robomech(2, 0.01, fam, "lanes")()  # compile / load the cache outside the timing
+    cases = (("mrac", False), ("hybrid", False), ("mrac", True), ("hybrid", True))
+    _robomech(2, 0.01, "pid", "lanes")()  # compile / load the cache outside the timing
+    for fam, robust in cases:
+        _robomech(2, 0.01, fam, "lanes", robust)()
     t_pid = median_time(pid, repeats=3 if quick else 1, warmup=0)
     out = []
-    for fam in ("mrac", "hybrid"):
-        t = median_time(_robomech(n_scen, t_end, fam), repeats=3 if quick else 1, warmup=0)
-        out.append(Comparison(f"control_{fam}_vs_pid", f"{n_scen} x {t_end:g} s, 3-DOF, {fam} (peer: robomech PID)",
-                              t, "robomech PID, same batch", t_pid, target_s=2.0 * t_pid))
+    for fam, robust in cases:
+        t = median_time(_robomech(n_scen, t_end, fam, robust=robust), repeats=3 if quick else 1, warmup=0)
+        label = f"{fam}+sigma+projection" if robust else fam
+        out.append(Comparison(f"control_{label.replace('+', '_')}_vs_pid",
+                              f"{n_scen} x {t_end:g} s, 3-DOF, {label} (peer: robomech PID)", t,
+                              "robomech PID, same batch", t_pid, target_s=None if robust else 2.0 * t_pid))
     return out
 
 
