@@ -1,8 +1,8 @@
 """Write src/robomech/control/_lane_mrac.py: one RK4 stage of the lane kernel for the adaptive laws.
 
 The lane kernel advances 16 scenarios per loop over lanes, and LLVM vectorises that loop only if
-its body is straight-line arithmetic on the block arrays. For Horowitz's and Sadegh's MRAC two
-things stood in the way, each measured:
+its body is straight-line arithmetic on the block arrays. For Horowitz's and Sadegh's MRAC three
+things stood in the way, each found in LLVM's vectoriser remarks:
 
 * a loop over the estimate entries (up to 24 for Horowitz's 3-DOF law) stayed rolled inside the
   lane loop and kept it scalar;
@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+
+from robomech.control._kernels import est_size
 
 TARGET = Path(__file__).resolve().parents[1] / "src" / "robomech" / "control" / "_lane_mrac.py"
 
@@ -64,11 +66,6 @@ def _pairs(n):
     return [(j, k) for j in range(n) for k in range(j, n)]
 
 
-def _est_size(n):
-    na = n * (n + 1) // 2
-    return max(na + 3 * n, na * (n + 1))
-
-
 def _pad(n, fmt):
     return "(" + ", ".join([fmt.format(i=i) for i in range(n)] + ["0.0"] * (3 - n)) + ")"
 
@@ -101,7 +98,7 @@ def _emit_estimate(n, cc, signal):
     """Emit estimate ``cc`` (value ``th`` at the stage input) with the rate ``gamma_cc * signal``;
     with ``robust`` sigma-modification, the projection's stop at the box and the dead zone's freeze,
     and the projected update (the scalar kernels' order of operations)."""
-    P = _est_size(n)
+    P = est_size(n)
     og = 7 * n + 6
     row = 6 * n + cc
     x, a, xn = _b("BX", row), _b("BA", row), _b("BT", row)

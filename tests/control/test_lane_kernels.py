@@ -7,6 +7,7 @@ plus one with gravity and friction; the rest are slow-marked.
 """
 
 import importlib.util
+import re
 from pathlib import Path
 
 import numpy as np
@@ -106,6 +107,24 @@ def test_the_generated_mrac_stages_are_the_generators_output():
     spec.loader.exec_module(gen)
     assert (root / "src" / "robomech" / "control" / "_lane_mrac.py").read_text() == gen.source(), \
         "src/robomech/control/_lane_mrac.py is stale: run python tools/gen_lane_mrac.py"
+
+
+def test_the_generated_stages_read_each_stage_input_row_before_writing_it():
+    # they update the stage input in place, which is the RK4 stage only if no row is read after the
+    # lane has written its next value
+    text = (Path(__file__).resolve().parents[2] / "src" / "robomech" / "control" / "_lane_mrac.py").read_text()
+    row = re.compile(r"B\[\(BT \+ (\d+)\) \* LN \+ l\]")
+    for fn in text.split("\ndef ")[1:]:
+        written = set()
+        for line in fn.splitlines():
+            lhs, eq, rhs = line.strip().partition(" = ")
+            if not eq:
+                lhs, rhs = "", lhs
+            assert not {int(r) for r in row.findall(rhs)} & written, f"{fn.split('(')[0]}: {line.strip()}"
+            hit = row.fullmatch(lhs)
+            if hit:
+                written.add(int(hit.group(1)))
+        assert written, fn.split("(")[0]  # it did write the next input
 
 
 def test_lanes_with_gravity_and_coulomb_friction(rng):
