@@ -172,10 +172,11 @@ def bench_adaptive_cost(quick: bool) -> list[Comparison]:
     _robomech(2, 0.01, "pid", "lanes")()  # compile / load the cache outside the timing
     for fam, robust in cases:
         _robomech(2, 0.01, fam, "lanes", robust)()
-    t_pid = median_time(pid, repeats=3 if quick else 1, warmup=0)
+    # median of three each: one run of the 0.3 s PID batch varied by 25% on this machine
+    t_pid = median_time(pid, repeats=3, warmup=0)
     out = []
     for fam, robust in cases:
-        t = median_time(_robomech(n_scen, t_end, fam, robust=robust), repeats=3 if quick else 1, warmup=0)
+        t = median_time(_robomech(n_scen, t_end, fam, robust=robust), repeats=3, warmup=0)
         label = f"{fam}+sigma+projection" if robust else fam
         out.append(Comparison(f"control_{label.replace('+', '_')}_vs_pid",
                               f"{n_scen} x {t_end:g} s, 3-DOF, {label} (peer: robomech PID)", t,

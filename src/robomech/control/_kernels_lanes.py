@@ -288,8 +288,10 @@ def _run_block(n, kind, robust, grav_on, fric_on, idx, th_true, grav, ceps, G, R
         b = idx[l] if l < Lb else idx[0]
         for i in range(m):
             X[i * LN + l] = X0[b, i]
-            XT[i * LN + l] = X0[b, i]
-            B[(BT + i) * LN + l] = X0[b, i]
+            if in_place:
+                B[(BT + i) * LN + l] = X0[b, i]
+            else:
+                XT[i * LN + l] = X0[b, i]
         for j in range(th_true.shape[1]):
             IN[(R_TH + j) * LN + l] = th_true[b, j]
         for j in range(G.shape[1]):

@@ -49,12 +49,6 @@ N_B = BO + N_OUT
 
 
 @nb.njit(cache=True, inline="always")
-def _est_size(n):
-    na = n * (n + 1) // 2
-    return max(na + 3 * n, na + n * na)
-
-
-@nb.njit(cache=True, inline="always")
 def _v3(A, row, n, l):
     # rows row .. row + n - 1 of lane l, zero-padded to three joints
     return (A[row * LN + l], A[(row + 1) * LN + l] if n >= 2 else 0.0, A[(row + 2) * LN + l] if n >= 3 else 0.0)
