@@ -192,9 +192,11 @@ def test_closed_loops_on_prismatic_and_tree_arms_equal_the_python_path():
 
 
 def test_a_scenario_in_a_mixed_batch_equals_its_single_run():
-    scen = _ur5_cases()[:3]
+    # two laws on the UR5 and a branching tree (PID and PD + gravity: the 6-DOF variants the default
+    # suite compiles anyway; every law's variant is compiled by the slow tests)
+    scen = _ur5_cases()[:2]
     other = UrdfArm(str(ASSETS / "gripper_tree.urdf"))
-    mixed = [scen[0], UrdfScenario(other, PID(kp=20, kd=3), Step(0.3)), scen[2], scen[1]]
+    mixed = [scen[0], UrdfScenario(other, PID(kp=20, kd=3), Step(0.3)), scen[1], scen[0]]
     rb = simulate_urdf_batch(mixed, t_end=0.2, dt=1e-3, record_every=20)
     for b, sc in enumerate(mixed):
         r1 = simulate_urdf_batch([sc], t_end=0.2, dt=1e-3, record_every=20)
@@ -217,7 +219,7 @@ def test_evaluate_equals_the_python_law(rng):
 def test_divergence_is_reported_like_the_python_path():
     nom = UrdfArm(str(UR5))
     ref = Quintic(target=[1.0, -0.5, 0.4, 0.3, -0.2, 0.5], start=0.0, duration=1.0)
-    stiff = UrdfScenario(nom, SlotineLi(lam=3.0, kd=30.0, gamma=0.3, nominal=nom), ref)  # wrist rate >> 1/dt
+    stiff = UrdfScenario(nom, PDGravity(kp=25.0, kd=30.0), ref)  # one gain for every joint: wrist rate >> 1/dt
     md = np.diag(nom.mass_matrix(np.zeros(6)))
     ok = UrdfScenario(nom, PDGravity(kp=25.0 * md, kd=10.0 * md), ref)
     errs = []
@@ -272,18 +274,22 @@ def test_lanes_equal_the_scalar_route(monkeypatch):
     """The lane kernel (covered laws, no noise) against the scalar route on a full and a partial block,
     chains and a branching tree, continuous joints, every reference kind and the robustness options; the
     scalar route is not called for covered scenarios (spy)."""
-    ran = _lanes_vs_scalar(monkeypatch, ("continuous_3dof", "gripper_tree"))
-    assert {"run_pid_6", "run_pd_6", "run_ct_6", "run_sl_6", "run_ct_3", "tree"} <= set(ran)
+    ran = _lanes_vs_scalar(monkeypatch, ("continuous_3dof", "gripper_tree"), ur5_laws=2)
+    assert {"run_pid_6", "run_pd_6", "run_ct_3", "tree"} <= set(ran)
 
 
-@pytest.mark.slow
-def test_lanes_equal_the_scalar_route_on_a_prismatic_chain(monkeypatch):
-    """As above with the 4-DOF prismatic chain too (two more compiled variants, about 30 s cold)."""
+@pytest.mark.slow   # the UR5's computed-torque and Slotine-Li variants, the prismatic chain (about 110 s cold)
+def test_lanes_equal_the_scalar_route_every_law_on_the_ur5_and_a_prismatic_chain(monkeypatch):
+    """As above with every law on the UR5 and the 4-DOF prismatic chain too."""
     ran = _lanes_vs_scalar(monkeypatch, ("prismatic_4dof", "continuous_3dof", "gripper_tree"))
-    assert {"run_pd_4", "run_ct_4"} <= set(ran)  # (Slotine-Li: a tilted axis, the tree kernel)
+    assert {"run_pid_6", "run_pd_6", "run_ct_6", "run_sl_6", "run_pd_4", "run_ct_4"} <= set(ran)
+    # (Slotine-Li on the prismatic chain: a tilted axis, the tree kernel)
 
 
-def _lanes_vs_scalar(monkeypatch, names):
+def _lanes_vs_scalar(monkeypatch, names, ur5_laws=None):
+    # ur5_laws: how many of the UR5's laws (PID, PD + gravity, computed torque, Slotine-Li, Slotine-Li
+    # with its robustness box) run; the default suite takes the first two (each 6-DOF variant is a
+    # 20-55 s cold compile)
     from robomech.control.sim import urdf_batch as UB
 
     nom = UrdfArm(str(UR5))
@@ -294,10 +300,12 @@ def _lanes_vs_scalar(monkeypatch, names):
              SlotineLi(lam=3.0, kd=30.0 * md, gamma=0.3, nominal=nom, robustness=box, tau_max=60.0)]
     refs = [Quintic(target=[1.0, -0.5, 0.4, 0.3, -0.2, 0.5], start=[0.2, -1.0, 1.0, 0.1, 0.2, 0.0], duration=1.0),
             Sine(offset=0.3, amplitude=0.4, omega=2.0), Step(target=[0.5, -0.8, 0.6, 0.2, 0.1, -0.3])]
+    ctrls = ctrls[:ur5_laws]
     scen = [UrdfScenario(UrdfArm(str(UR5), payload=m, payload_offset=(0.0, 0.08, 0.0)), c, r)
-            for m in (0.0, 2.0, 4.0) for c in ctrls for r in refs[:2]
-            if not (c is ctrls[4] and r is refs[1])]  # (there the box's stops amplify rounding: 1e-8, any routes)
-    scen += [UrdfScenario(UrdfArm(str(UR5), payload=1.0), ctrls[k], refs[2]) for k in (1, 3)]
+            for m in ((0.0, 2.0, 4.0) if len(ctrls) > 2 else np.linspace(0.0, 5.0, 17)) for c in ctrls for r in refs[:2]
+            if not (len(ctrls) > 4 and c is ctrls[4] and r is refs[1])]  # (there the box's stops amplify
+    #                                                                      rounding: 1e-8, any routes)
+    scen += [UrdfScenario(UrdfArm(str(UR5), payload=1.0), ctrls[k], refs[2]) for k in (1, 3) if k < len(ctrls)]
     targets = {"prismatic_4dof": [0.2, 0.5, -0.1, 0.05], "continuous_3dof": [0.8, -0.5, 2.5],
                "gripper_tree": [0.5, -0.4, 0.6, 0.3, 0.02, 0.02]}
     for name in names:
@@ -340,5 +348,5 @@ def _lanes_vs_scalar(monkeypatch, names):
             assert np.abs(a - b).max() <= 1e-12 * (1.0 + np.abs(b).max())
         assert np.abs(rs.q[:, -1] - rs.q[:, 0]).max() > 0.1
     assert calls == []
-    assert len(groups[6]) > 16  # a full block and a partial one
+    assert len(groups[6]) > 16  # with two laws: 17 scenarios of one law and reference, a full block and a partial one
     return ran

@@ -600,7 +600,8 @@ def ups_gci_sums_serial(Q, B, Pp, stroke, cos_lim, Lc, chunk):
 def ups_inverse_condition(Q, B, Pp, stroke, cos_lim, Lc):
     """Per pose ``1/cond(J~)`` of a 6-UPS (-1 where unreachable), by the block route."""
     out = np.empty(Q.shape[0])
-    _ups_task(Q, 0, Q.shape[0], B, Pp, stroke, cos_lim, 1.0 / Lc, out)
+    # start as an int64, not the literal 0: a literal argument compiles _ups_task a second time (~20 s cold)
+    _ups_task(Q, np.int64(0), Q.shape[0], B, Pp, stroke, cos_lim, 1.0 / Lc, out)
     return out
 
 
