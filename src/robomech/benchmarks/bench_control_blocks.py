@@ -23,9 +23,13 @@ def _setup(B):
 
 def bench_diagram_vs_python_control(quick: bool):
     """The batched engine against python-control's ``input_output_response`` on the exported system,
-    run once per payload: at the bench's batch, at B = 1, and with the export evaluating the diagram
-    through the engine's flattened program (``to_control(flat=True)``) instead of the recursive
-    ``Diagram.derivative`` (the same numbers; it isolates the integrators from the evaluation cost)."""
+    run once per payload. Like with like first: the engine's adaptive route (``method="RK45"``, the whole
+    batch in one solver) against python-control's default integrator (solve_ivp RK45) at the same
+    tolerances, at the bench's batch and at B = 1. Then the engine's fixed-step RK4 (1 ms: 4,000
+    evaluations, about 30x python-control's at rtol 1e-3, so not the same computation): at the bench's
+    batch, at B = 1, and with the export evaluating the diagram through the engine's flattened program
+    (``to_control(flat=True)``) instead of the recursive ``Diagram.derivative`` (the same numbers; it
+    isolates the integrators from the evaluation cost)."""
     import control as ct
 
     from robomech.control.blocks.diagram import simulate, to_control
@@ -46,9 +50,31 @@ def bench_diagram_vs_python_control(quick: bool):
                 ct.input_output_response(sys, T, 0, x0)
         return run
 
+    def ours_adaptive(p, rtol, atol):
+        # the same solver and tolerances as python-control's (RK45), the whole batch in one solver
+        return lambda: simulate(d, t_end, 0.01, {"plant": {"payload": p}}, record=["plant.q"], method="RK45",
+                                rtol=rtol, atol=atol)
+
+    def peer_adaptive(p, rtol, atol):
+        def run():
+            for m in p:
+                sys, x0 = to_control(d, {"plant": {"payload": np.array([m])}})
+                ct.input_output_response(sys, T, 0, x0, solve_ivp_method="RK45",
+                                         solve_ivp_kwargs={"rtol": rtol, "atol": atol})
+        return run
+
     one = pays[-1:]
     what = f"hybrid + 2-DOF arm, {t_end:g} s (RK4 1 ms, batched)"
-    return [compare("diagram_vs_python_control", f"{what}, {B} payloads", ours(pays),
+    like = []
+    for rtol, atol in ((1e-3, 1e-6), (1e-6, 1e-9)):   # python-control's default tolerances, and tighter
+        tag = "" if rtol == 1e-3 else "_tight"
+        w = f"same, RK45 rtol {rtol:g} atol {atol:g} (one solver for the batch)"
+        pw = f"python-control RK45 rtol {rtol:g}, per payload"
+        like += [compare(f"diagram_vs_python_control_rk45{tag}", f"{w}, {B} payloads", ours_adaptive(pays, rtol, atol),
+                         pw, peer_adaptive(pays, rtol, atol), repeats=reps, peer_repeats=reps),
+                 compare(f"diagram_vs_python_control_rk45{tag}_b1", f"{w}, 1 payload", ours_adaptive(one, rtol, atol),
+                         pw, peer_adaptive(one, rtol, atol), repeats=reps, peer_repeats=reps)]
+    return like + [compare("diagram_vs_python_control", f"{what}, {B} payloads", ours(pays),
                     "python-control input_output_response per payload (exported system)", peer(pays),
                     repeats=reps, peer_repeats=reps),
             compare("diagram_vs_python_control_b1", f"{what}, 1 payload", ours(one),

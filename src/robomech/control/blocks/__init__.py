@@ -3,6 +3,7 @@
 Modules: :mod:`.framework` (``Port``, ``State``, ``Block``: the implementer's contract),
 :mod:`.diagram` (``DiagramBuilder``, ``Diagram``, ``to_control``; ``simulate`` re-exported),
 :mod:`.engine` (the batched ``simulate``: a diagram flattened into one evaluation program),
+:mod:`.adaptive` (``simulate(..., method="RK45")``: the batch's stacked state on one scipy solver),
 :mod:`.basic` (sources, linear blocks, sampling), :mod:`.laws` (the control modules),
 :mod:`.assemblies` (controllers and closed loops), :mod:`.arm_math` (the arm's numba kernels),
 :mod:`.config` (controllers as config files). Every name below is importable from this package.

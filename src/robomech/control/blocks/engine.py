@@ -12,6 +12,9 @@ The program computes exactly what :meth:`Diagram.derivative` and :meth:`Diagram.
 (the same block functions on the same arrays, so the same numbers to the last bit): it is used for
 the derivative stages and the recording between sample instants. Sample instants (live evaluation
 of sampled blocks, discrete updates) go through :meth:`Diagram.update`, the reference semantics.
+
+``simulate(..., method="RK45")`` (or ``"RK23"``, ``"DOP853"``) integrates the same program's stacked
+batch state with one adaptive scipy solver instead (:mod:`.adaptive`).
 """
 
 from __future__ import annotations
@@ -117,12 +120,15 @@ class Program:
                                 slice(d0 + ds.start, d0 + ds.stop), ft, ins, outs, held))
 
     # -------------------------------------------------------------- evaluation
-    def bind(self, params: dict, B: int) -> list:
+    def bind(self, params: dict, B: int) -> "_Bound":
         """Per leaf, resolved once for a run of ``B`` scenarios: ``(parameters params[block][child]...,
         the leaf's state when it has none else None, a memo of a source's last outputs or None,
-        its bound output and derivative functions, an empty discrete state when it has none else None)``."""
-        out = []
+        its bound output and derivative functions, an empty discrete state when it has none else None)``;
+        and (attributes ``plan``, per leaf, and ``dplan``, per stateful leaf) the same with the leaf's
+        wiring, resolved once for the evaluation loops."""
+        out = _Bound()
         zero = np.zeros((B, 0))
+        plan, dplan = [], []
         for lf in self.leaves:
             p = params
             for bn in lf.path:
@@ -132,13 +138,35 @@ class Program:
             # a source (no inputs, no state) is a function of t alone: its outputs are kept for
             # the next call at the same t (RK4's second and third stages share t + dt/2)
             memo = [None, None] if empty is not None and not blk.inputs and lf.held is None else None
-            out.append((p, empty, memo, blk.output, blk.derivative, None if blk.ndstates else zero))
+            d0 = None if blk.ndstates else zero
+            out.append((p, empty, memo, blk.output, blk.derivative, d0))
+            k = len(dplan) if blk.nstates else -1      # where the leaf's State is kept for its derivative
+            plan.append((lf.held, memo, empty, lf.cs, lf.ds, d0, blk.output, lf.ft, lf.outs, p, k, lf.label))
+            if blk.nstates:
+                dplan.append((lf.cs, lf.ds, d0, blk.derivative, lf.ins, p, lf.label))
+        out.plan, out.dplan = tuple(plan), tuple(dplan)
         return out
 
-    def signals(self, t: float, c: np.ndarray, d: np.ndarray, u_ext: dict, P: list) -> list:
+    def plan_for(self, P: "_Bound", slots) -> tuple:
+        """The part of ``P.plan`` that computes the signals ``slots`` (their producers and, through
+        direct feedthrough, everything those read), in evaluation order: for :meth:`signals` when
+        only a few signals are wanted (recording)."""
+        producer = {s: i for i, lf in enumerate(self.leaves) for _, s in lf.outs}
+        need, todo = set(), [producer[s] for s in slots if s in producer]
+        while todo:
+            i = todo.pop()
+            if i not in need:
+                need.add(i)
+                if self.leaves[i].held is None:
+                    todo += [producer[s] for _, s in self.leaves[i].ft if s in producer]
+        return tuple(P.plan[i] for i in sorted(need))
+
+    def signals(self, t: float, c: np.ndarray, d: np.ndarray, u_ext: dict, P: list, _states: list | None = None,
+                plan: tuple | None = None):
         """Every signal between sample instants (sampled blocks held), as a list indexed by slot.
 
-        ``P`` is :meth:`bind`'s list."""
+        ``P`` is :meth:`bind`'s list; ``_states`` (internal) receives the stateful leaves' States;
+        ``plan`` (from :meth:`plan_for`) computes only some signals (the others are None)."""
         sig = [None] * self._nslots
         for nm, slot in self.ext:
             v = u_ext.get(nm)
@@ -146,46 +174,52 @@ class Program:
                 raise ConfigError("inputs", nm, "", f"inputs(t) must return every input of the block "
                                   f"({', '.join(n for n, _ in self.ext)})")
             sig[slot] = v
-        for lf, (p, st, memo, output, _, d0) in zip(self.leaves, P):
-            if lf.held is not None:
-                for s, sl in lf.held:
+        for held, memo, st, cs, ds, d0, output, ft, outs, p, k, label in (P.plan if plan is None else plan):
+            if held is not None:
+                for s, sl in held:
                     sig[s] = d[:, sl]
                 continue
             try:
                 if memo is not None and memo[0] == t:
-                    outs = memo[1]
+                    res = memo[1]
                 else:
                     if st is None:
-                        st = State(c[:, lf.cs], d[:, lf.ds] if d0 is None else d0)
-                    outs = output(t, st, {nm: sig[s] for nm, s in lf.ft}, p)
+                        st = State(c[:, cs], d[:, ds] if d0 is None else d0)
+                        if _states is not None and k >= 0:
+                            _states[k] = st
+                    res = output(t, st, {nm: sig[s] for nm, s in ft}, p)
                     if memo is not None:
-                        memo[0], memo[1] = t, outs
-                for nm, s in lf.outs:
-                    sig[s] = outs[nm]
+                        memo[0], memo[1] = t, res
+                for nm, s in outs:
+                    sig[s] = res[nm]
             except _CAUGHT as e:
                 if isinstance(e, (WiringError, ConfigError)):
                     raise
-                raise BlockRuntimeError(lf.label, "output", t, f"{type(e).__name__}: {e}") from e
+                raise BlockRuntimeError(label, "output", t, f"{type(e).__name__}: {e}") from e
         return sig
 
     def derivative(self, t: float, c: np.ndarray, d: np.ndarray, u_ext: dict, P: list, sig: list | None = None):
         """The flat continuous-state derivative ``(B, nstates)`` (``sig``: the signals at ``t``, if known)."""
+        states = [None] * len(P.dplan)
         if sig is None:
-            sig = self.signals(t, c, d, u_ext, P)
+            sig = self.signals(t, c, d, u_ext, P, states)
         dc = np.empty_like(c)
-        leaves = self.leaves
-        for i in self.stateful:
-            lf = leaves[i]
-            p, _, _, _, derivative, d0 = P[i]
-            cs = lf.cs
+        for st, (cs, ds, d0, derivative, ins, p, label) in zip(states, P.dplan):
             try:
-                dc[:, cs] = derivative(t, State(c[:, cs], d[:, lf.ds] if d0 is None else d0),
-                                       {nm: sig[s] for nm, s in lf.ins}, p)
+                dc[:, cs] = derivative(t, State(c[:, cs], d[:, ds] if d0 is None else d0) if st is None else st,
+                                       {nm: sig[s] for nm, s in ins}, p)
             except _CAUGHT as e:
                 if isinstance(e, (WiringError, ConfigError)):
                     raise
-                raise BlockRuntimeError(lf.label, "derivative", t, f"{type(e).__name__}: {e}") from e
+                raise BlockRuntimeError(label, "derivative", t, f"{type(e).__name__}: {e}") from e
         return dc
+
+
+class _Bound(list):
+    """:meth:`Program.bind`'s per-leaf list, with the evaluation plans ``plan`` and ``dplan``."""
+
+    plan: tuple = ()
+    dplan: tuple = ()
 
 
 class _NotFlat(Exception):
@@ -241,7 +275,10 @@ class DiagramResult:
     t : (T,) s
     signals : dict ``"block.port" -> (B, T, size)``
     x : (B, T, nstates) continuous states;  d_final : (B, ndstates) final discrete state
-    params : the per-scenario parameters used;  dt : the RK4 step (s)
+    params : the per-scenario parameters used
+    dt : the RK4 step (s); under an adaptive ``method``, the grid of the recording times
+    method : the integrator (``"rk4"``, ``"RK23"``, ``"RK45"``, ``"DOP853"``)
+    nfev : evaluations of the diagram's derivative (each for the whole batch)
     """
 
     t: np.ndarray
@@ -250,6 +287,8 @@ class DiagramResult:
     d_final: np.ndarray
     params: dict = field(default_factory=dict)
     dt: float = 0.0
+    method: str = "rk4"
+    nfev: int = 0
 
     def signal(self, name: str) -> np.ndarray:
         """One recorded signal ``(B, T, size)`` by its name ``block.port``."""
@@ -267,17 +306,33 @@ def _check_step(block: Block, dt: float):
 
 def simulate(block: Block, t_end: float, dt: float, params: dict | None = None, *, batch: int | None = None,
              inputs=None, record: list[str] | None = None, record_every: int = 1, xmax: float = 1e10,
-             state0: State | None = None) -> DiagramResult:
-    """Simulate a block (usually a closed :class:`Diagram`) for ``B`` scenarios with fixed-step RK4.
+             state0: State | None = None, method: str = "rk4", rtol: float | None = None,
+             atol: float | None = None, max_step: float | None = None,
+             first_step: float | None = None) -> DiagramResult:
+    """Simulate a block (usually a closed :class:`Diagram`) for ``B`` scenarios, by default with
+    fixed-step RK4.
 
-    All ``B`` scenarios advance together: each block is called once per RK4 stage with ``(B, size)``
-    arrays (see the module docstring).
+    All ``B`` scenarios advance together: each block is called once per RK4 stage (or solver
+    evaluation) with ``(B, size)`` arrays (see the module docstring).
 
     Parameters
     ----------
     block : Block
     t_end, dt : float
-        Duration and step (s); ``dt`` must divide ``t_end`` and every sample period.
+        Duration and step (s); ``dt`` must divide ``t_end`` and every sample period. Under an
+        adaptive ``method``, ``dt`` is only the grid: the recording times are the multiples of
+        ``dt * record_every`` and the sample instants lie on it.
+    method : str
+        ``"rk4"`` (default: fixed step ``dt``) or one of scipy's adaptive explicit solvers
+        ``"RK45"`` (``solve_ivp``'s and python-control's default), ``"RK23"``, ``"DOP853"``:
+        the stacked state of the whole batch is integrated by one solver, the diagram evaluated
+        over the batch at once per solver evaluation. The step size is shared by all scenarios; a
+        step is accepted only when every scenario's own error norm passes, so each scenario is at
+        least as accurate as the tolerances ask of it alone (:mod:`.adaptive`). Sampled blocks work:
+        the run is integrated from one sample instant to the next.
+    rtol, atol, max_step, first_step : float, optional
+        As ``solve_ivp`` names them (defaults 1e-3, 1e-6, no limit, scipy's choice); adaptive
+        methods only. ``atol`` is one absolute tolerance for every state.
     params : dict, optional
         Per-block parameters (``{block name: {...}}`` for a diagram); arrays with a leading axis of
         length ``B`` vary across scenarios.
@@ -293,10 +348,22 @@ def simulate(block: Block, t_end: float, dt: float, params: dict | None = None, 
         A state above this in magnitude (or non-finite) raises :class:`SimulationDivergedError`.
     state0 : State, optional
         Initial state (default: ``block.initial_state``).
+
+    Raises
+    ------
+    ConfigError
+        A bad argument (named, with its value and the rule).
+    SimulationDivergedError
+        A state beyond ``xmax`` or non-finite (or, adaptive, a non-finite derivative).
+    IntegrationError, BudgetExceededError
+        Adaptive only: the solver failed (step size too small), or more than
+        ``adaptive.MAX_EVALUATIONS`` derivative evaluations.
     """
+    from robomech.control.blocks import adaptive
     from robomech.control.blocks.diagram import Diagram
 
     params = params or {}
+    opts = adaptive.check_options(method, rtol, atol, max_step, first_step)
     nsteps = fixed_steps(t_end, dt, record_every)
     _check_step(block, dt)
     if block.inputs and inputs is None:
@@ -340,6 +407,20 @@ def simulate(block: Block, t_end: float, dt: float, params: dict | None = None, 
     rec = {nm: np.zeros((B, nrec, probe[nm].shape[1])) for nm in names}
     xs = np.zeros((B, nrec, block.nstates))
     c, d = s.c.astype(float).copy(), s.d.astype(float).copy()
+
+    def diverged(t, c, bad, what=""):
+        b, j = np.argwhere(bad)[0]
+        sn = block.state_names()[j] if is_diagram else f"x[{j}]"
+        var, idx = sn[:-1].rsplit("[", 1) if sn.endswith("]") else (sn, j)
+        raise SimulationDivergedError(t, what + var, int(idx), float(c[b, j]),
+                                      getattr(block, "name", type(block).__name__), int(b), limit=xmax)
+
+    if method != "rk4":
+        ctx = _Adaptive(prog, P if prog is not None else None, slots if prog is not None else None, sigs, names,
+                        rec, xs, u_of, f, block, params, xmax, diverged)
+        c, d = adaptive.run(ctx, c, d, t_end, dt, nsteps, record_every, periods, opts)
+        return DiagramResult(t=np.arange(nrec) * dt * record_every, signals=rec, x=xs, d_final=d, params=params,
+                             dt=dt, method=method, nfev=ctx.nfev)
     h2, h6 = dt / 2, dt / 6
     for k in range(nsteps + 1):
         t = k * dt
@@ -369,9 +450,48 @@ def simulate(block: Block, t_end: float, dt: float, params: dict | None = None, 
             c = c + h6 * (k1 + 2 * k2 + 2 * k3 + k4)
             bad = ~(np.abs(c) <= xmax)
             if bad.any():
-                b, j = np.argwhere(bad)[0]
-                sn = block.state_names()[j] if is_diagram else f"x[{j}]"
-                var, idx = sn[:-1].rsplit("[", 1) if sn.endswith("]") else (sn, j)
-                raise SimulationDivergedError((k + 1) * dt, var, int(idx), float(c[b, j]),
-                                              getattr(block, "name", type(block).__name__), int(b), limit=xmax)
-    return DiagramResult(t=np.arange(nrec) * dt * record_every, signals=rec, x=xs, d_final=d, params=params, dt=dt)
+                diverged((k + 1) * dt, c, bad)
+    return DiagramResult(t=np.arange(nrec) * dt * record_every, signals=rec, x=xs, d_final=d, params=params, dt=dt,
+                         nfev=4 * nsteps if block.nstates else 0)
+
+
+class _Adaptive:
+    """What :func:`.adaptive.run` needs of a :func:`simulate` call (the evaluation, recording, checks)."""
+
+    def __init__(self, prog, P, slots, sigs, names, rec, xs, u_of, f, block, params, xmax, diverged):
+        self.prog, self.P, self.slots, self.sigs, self.names = prog, P, slots, sigs, names
+        self.rec, self.xs, self.u_of, self.f = rec, xs, u_of, f
+        self.block, self.params, self.xmax, self._diverged = block, params, xmax, diverged
+        self.nfev = 0
+        # recording evaluates only the leaves the recorded signals need (the solver never reuses them)
+        self.plan = prog.plan_for(P, [s for _, s in slots]) if prog is not None else None
+
+    def derivative(self, t, c, d):
+        self.nfev += 1
+        return self.f(t, c, d, self.u_of(t))
+
+    def update(self, t, c, d):
+        return self.block.update(t, State(c, d), self.u_of(t), self.params)
+
+    def record(self, i, t, c, d):
+        if self.prog is not None:
+            sig = self.prog.signals(t, c, d, self.u_of(t), self.P, plan=self.plan)
+            for nm, slot in self.slots:
+                self.rec[nm][:, i] = sig[slot]
+        elif self.names:
+            cur = self.sigs(t, State(c, d))
+            for nm in self.names:
+                self.rec[nm][:, i] = cur[nm]
+        self.xs[:, i] = c
+
+    def check_state(self, t, c):
+        bad = ~(np.abs(c) <= self.xmax)
+        if bad.any():
+            self._diverged(t, c, bad)
+
+    def check_derivative(self, t, c, dc):
+        # a trial state or derivative that is not finite (the solver would only shrink its step)
+        for arr, what in ((c, ""), (dc, "derivative of ")):
+            bad = ~np.isfinite(arr)
+            if bad.any():
+                self._diverged(t, arr, bad, what)
