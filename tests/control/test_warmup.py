@@ -175,3 +175,29 @@ def test_coldstart_times_a_cold_and_a_warm_child(monkeypatch):
     (comp,) = C.bench_coldstart(quick=True)
     assert comp.name == "coldstart control compare" and comp.peer == "warm second run"
     assert comp.robomech_s > 0 and comp.peer_s > 0 and "NOT announced" in comp.work
+
+
+def test_warmup_for_a_robot_runs_its_default_commands_and_refuses_a_bad_file(tmp_path, capsys):
+    """``warmup --urdf FILE``: the robot alone (no group named), both default robot configs' laws; a
+    missing or malformed robot is refused before any compile, exit 2 with one line."""
+    pytest.importorskip("pinocchio")
+    from pathlib import Path
+
+    from robomech.cli.main import main
+
+    urdf = Path(__file__).resolve().parents[2] / "examples" / "robots" / "two_link_continuous.urdf"
+    assert main(["warmup", "--list", "--json", "--urdf", str(urdf)]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert [c["name"] for c in doc["cases"]] == ["robot.simulate", "robot.compare"]
+    assert "slotine-li" in doc["cases"][1]["what"]
+    assert main(["warmup", "--json", "--urdf", str(urdf)]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["groups"] == [] and doc["robot"] is True and len(doc["cases"]) == 2
+    assert main(["warmup", "puspu", "--list", "--json", "--urdf", str(urdf)]) == 0  # a group and the robot
+    assert [c["name"] for c in json.loads(capsys.readouterr().out)["cases"]][-2:] == ["robot.simulate", "robot.compare"]
+    bad = tmp_path / "bad.urdf"
+    bad.write_text(urdf.read_text().replace('type="continuous"', 'type="hinge"', 1))
+    for f in (bad, tmp_path / "missing.urdf"):
+        assert main(["warmup", "--urdf", str(f)]) == 2
+        err = capsys.readouterr().err
+        assert err.strip().count("\n") == 0 and "Traceback" not in err

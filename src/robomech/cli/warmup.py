@@ -1,4 +1,6 @@
-"""``robomech warmup [GROUP ...]``: compile (or load) once every numba kernel a command group uses.
+"""``robomech warmup [GROUP ...] [--urdf|--mjcf|--dh FILE]``: compile (or load) once every numba kernel a
+command group uses, or that ``control simulate`` and ``control compare`` take for one robot (URDF arms
+compile a kernel variant per arm size and law, so the robot decides which).
 
 numba compiles a kernel on its first use and caches it on disk (``NUMBA_CACHE_DIR``, else next to the
 sources); a cold first run of ``robomech control compare`` spends most of its time compiling. This
@@ -26,8 +28,15 @@ def register_command(subparsers) -> None:
         description="Compile or load from numba's cache every kernel the named command groups use, with "
                     "progress. Groups: " + "; ".join(f"{k}: {v}" for k, v in GROUP_HELP.items())
                     + "; all (default): every group.")
-    p.add_argument("groups", nargs="*", metavar="GROUP", default=["all"],
-                   help="groups to warm up: " + ", ".join(GROUP_HELP) + " or all (default)")
+    p.add_argument("groups", nargs="*", metavar="GROUP", default=[],
+                   help="groups to warm up: " + ", ".join(GROUP_HELP) + " or all (default, unless a robot is "
+                        "given: then that robot only)")
+    arm = p.add_mutually_exclusive_group()
+    arm.add_argument("--urdf", metavar="FILE", help="also compile what `control simulate|compare --urdf FILE` runs "
+                     "on this robot (its arm size's kernel variants; URDF arms compile per arm size and law)")
+    arm.add_argument("--mjcf", metavar="FILE", help="the same for an MJCF arm")
+    arm.add_argument("--dh", metavar="FILE", help="the same for a DH / modified-DH table (YAML)")
+    p.add_argument("--payload-link", metavar="LINK", default=None, help="link carrying the payload (as in control)")
     p.add_argument("--list", action="store_true", help="list the cases of the groups and exit")
     cli_common.add_json(p)
     p.set_defaults(func=_cmd_warmup)
@@ -64,6 +73,37 @@ def _puspu_cases():
             WarmCase("puspu.dynamics", "3PU*S-PU dynamics kernel", 4.0, dynamics)]
 
 
+def _robot_cases(args) -> list:
+    """With --urdf/--mjcf/--dh: the robot run through the two default robot configs (control simulate's and
+    compare's laws) for two steps, which compiles exactly the kernel variants those commands take for it."""
+    from robomech.control.sim.warm import WarmCase
+
+    robot = next((getattr(args, k) for k in ("urdf", "mjcf", "dh") if getattr(args, k, None)), None)
+    if robot is None:
+        return []
+    from argparse import Namespace
+    from pathlib import Path
+
+    from robomech.cli.control import _load_with_base, _run
+
+    out = []
+    for command, config in (("simulate", "robot-default.yaml"), ("compare", "robot-compare.yaml")):
+        ns = Namespace(config=None, robot_config=config, payloads=None, payload_link=args.payload_link,
+                       urdf=args.urdf, mjcf=args.mjcf, dh=args.dh)
+        cfg, base = _load_with_base(ns)   # the robot is read (and refused) here, before any compile
+        laws = ", ".join(c.name or c.family or c.law for c in cfg.controllers)
+        cfg = cfg.model_copy(update={"t_end": 2 * cfg.dt, "record_every": 1})
+
+        def run(cfg=cfg, base=base):
+            import warnings
+
+            with warnings.catch_warnings():   # (two steps: the step-size check's accuracy warning says nothing)
+                warnings.simplefilter("ignore", RuntimeWarning)
+                return _run(cfg, base)
+        out.append(WarmCase(f"robot.{command}", f"control {command} on {Path(robot).name} ({laws})", 40.0, run))
+    return out
+
+
 def cases(groups) -> list:
     """The warm-up cases of ``groups`` (names of :data:`GROUP_HELP` or ``all``), in order, each once."""
     from robomech.control.sim.warm import cases as control_cases
@@ -95,13 +135,15 @@ def warm(case_list, stream=None) -> list[dict]:
 def _cmd_warmup(args):
     from robomech.cli.common import Output
 
-    todo = cases(args.groups)
+    robot = _robot_cases(args)
+    groups = list(args.groups) or ([] if robot else ["all"])   # a robot alone warms that robot only
+    todo = (cases(groups) if groups else []) + robot
     if args.list:
         data = {"cases": [{"name": c.name, "what": c.what, "estimate_s": c.estimate_s} for c in todo]}
         return Output(data, "\n".join(f"{c.name:<20} about {c.estimate_s:4.0f} s cold  {c.what}" for c in todo))
     done = warm(todo)
     total = sum(r["seconds"] for r in done)
-    data = {"groups": list(args.groups), "cases": done, "seconds": round(total, 3),
+    data = {"groups": groups, "robot": bool(robot), "cases": done, "seconds": round(total, 3),
             "compiled": [r["name"] for r in done if r["compiled"]]}
     text = "\n".join(f"{r['name']:<20} {'compiled' if r['compiled'] else 'loaded  '} {r['seconds']:7.2f} s  {r['what']}"
                      for r in done) + f"\n{len(data['compiled'])} of {len(done)} compiled, {total:.1f} s in all"

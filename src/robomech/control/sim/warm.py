@@ -8,8 +8,11 @@ them instead of compiling. :func:`cases` lists them by group:
   the thesis configs), the generic n-joint kernel (Slotine-Li, DCAL, more joints) and the block
   diagrams' arm kernels (``control rig``);
 * ``control-lanes``: the lane kernel's variants for a large batch of one-joint thesis scenarios
-  (PID, Horowitz MRAC, the hybrid; ``kernel="auto"`` takes them from 64 scenarios on), each its
-  own compilation.
+  (PID, Horowitz MRAC, the hybrid; ``kernel="auto"`` takes them for every group of at least
+  ``batch.LANES_MIN_GROUP`` scenarios sharing a variant), each its own compilation.
+
+A robot's URDF kernels are warmed by ``robomech warmup --urdf FILE`` (``robomech.cli.warmup``), which
+runs that robot through the control commands' default configs.
 """
 
 from __future__ import annotations
