@@ -58,10 +58,16 @@ _COUNT = r'''
 import collections, re, numpy as np
 from robomech.synthesis.puspu import _kernels as K
 def count(disp):
+    # the vector loop bodies of disp's own function (not of callees linked into its module, such
+    # as the rare-path fixups)
     ir = disp.inspect_llvm(disp.signatures[0])
+    own = "%d%s" % (len(disp.py_func.__name__), disp.py_func.__name__)
     out = []
+    fn = ""
     for b in re.split(r"\n(?=[\w.]+:)", ir):
-        if not b.split(":", 1)[0].strip().startswith("vector.body"):
+        head = fn
+        fn = ([fn] + re.findall(r"define [^\n]*?@(\S+)\(", b))[-1]
+        if not b.split(":", 1)[0].strip().startswith("vector.body") or own not in head:
             continue
         step = int(re.search(r"add (?:nuw )?(?:nsw )?i64 %index[\w.]*, (\d+)", b).group(1))
         c = collections.Counter()
@@ -95,8 +101,9 @@ def test_documented_gci_count_matches_the_optimised_ir(tmp_path):
     assert out.returncode == 0, out.stderr
     got = json.loads(out.stdout.strip().splitlines()[-1])
     flop_ops = ("fadd", "fsub", "fmul", "fneg")
-    # the block loop's iteration i computes two poses (i and i + half: two independent chains)
-    block = {k: v / 2 for k, v in max(got["block"], key=lambda c: c.get("sqrt", 0)).items()}
+    # the block kernel runs two vector loops per pose (the legs, then 1/cond): their counts add
+    block = {k: sum(c.get(k, 0) for c in got["block"]) for k in set().union(*got["block"])}
+    assert len(got["block"]) == 2, got["block"]
     trig = max(got["trig"], key=lambda c: c.get("fmul", 0))
     flops = sum(block.get(k, 0) + trig.get(k, 0) for k in flop_ops) + 3      # + the sums
     assert block.get("sqrt") == F.GCI_POSE.sqrt and block.get("fdiv") == F.GCI_POSE.div

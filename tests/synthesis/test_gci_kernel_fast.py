@@ -155,6 +155,60 @@ def test_fma_kernel_gives_todays_numbers(rng, make_designs, make_poses):
     assert np.max(np.abs(T - Te)) <= 2.3e-16
 
 
+@nb.njit(error_model="numpy")       # IEEE division, as in the kernels
+def _fast_and_wide(J, s):
+    a = (J[0, 0], J[0, 1], J[0, 2], J[1, 0], J[1, 1], J[1, 2], J[2, 0], J[2, 1], J[2, 2])
+    v, safe = K._inv_cond9_fast(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], s)
+    return v, safe, K._inv_cond9(a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8], s, K.cos_third_acos_estrin)
+
+
+def _random_jacobians(rng, n):
+    # J = U diag(sv) V^T with sigma ratios from 1 to 1e-5, plus plain Gaussian ones
+    U = np.linalg.qr(rng.normal(size=(n, 3, 3)))[0]
+    V = np.linalg.qr(rng.normal(size=(n, 3, 3)))[0]
+    sv = 10.0 ** -rng.uniform(0.0, 5.0, (n, 3))
+    sv[:, 0] = 1.0
+    J = np.einsum("nij,nj,nkj->nik", U, sv, V)
+    J[: n // 4] = rng.normal(size=(n // 4, 3, 3))
+    return J
+
+
+def test_fast_closed_form_matches_svd_and_flags_its_range(rng):
+    # the two-division-fewer closed form against LAPACK over 4 decades of conditioning; where
+    # tr(M) leaves [1e-40, 1e40] its products (up to tr^6) overflow or underflow, which it flags
+    s = 0.7
+    J = _random_jacobians(rng, 4000)
+    sv = np.linalg.svd(J * np.array([1.0, s, s]), compute_uv=False)
+    ref = sv[:, 2] / sv[:, 0]
+    kappa = sv[:, 0] ** 2 / (sv[:, 1] * sv[:, 2])
+    for c, in_range in ((1.0, True), (1e15, True), (1e-15, True), (1e30, False), (1e-30, False)):
+        got = np.array([_fast_and_wide(c * j, s) for j in J])
+        v, safe, wide = got[:, 0], got[:, 1], got[:, 2]
+        tol = (2e-12 + 1e-14 * kappa) * ref
+        assert np.all(np.abs(wide - ref) <= tol)                # the wide-ranged form everywhere
+        if in_range:
+            assert np.all(safe == 1.0) and np.all(np.abs(v - ref) <= tol), c
+        else:
+            assert np.all(safe == 0.0), c
+            assert np.mean(np.abs(v - ref) <= tol) < 0.5, c     # wrong there: the flag is needed
+    v, safe, _ = _fast_and_wide(np.zeros((3, 3)), s)
+    assert v == 0.0 and not safe                               # a zero J (tr = 0): 0, via the fixup
+
+
+def test_cond_fixup_recomputes_exactly_the_flagged_reachable_poses(rng):
+    J = _random_jacobians(rng, 8)
+    c = np.array([1.0, 1e30, 1e-30, 1e30, 1.0, 1e-35, 1e35, 1.0])
+    code = np.array([0, 0, 0, 3, 0, 0, 0, 1])
+    W = np.ascontiguousarray((J * c[:, None, None]).reshape(8, 9).T)
+    x = np.full(8, -1.0)
+    K._cond_fixup(W, code, 0.5, x)
+    sv = np.linalg.svd(J * np.array([1.0, 0.5, 0.5]), compute_uv=False)
+    ref = sv[:, 2] / sv[:, 0]
+    flagged = (code == 0) & (c != 1.0)
+    assert np.allclose(x[flagged], ref[flagged], rtol=1e-9, atol=0.0)
+    assert np.all(x[~flagged] == -1.0)                         # in range or unreachable: left alone
+
+
 def test_fused_and_shared_trigonometry_paths_agree_bitwise(rng):
     # one design computes the pose trigonometry inside the kernel, a population shares it
     D = sample_designs(4, rng)

@@ -165,12 +165,16 @@ class OpCount:
         return f"{self.flops} flops, {self.div} div, {self.sqrt} sqrt, {self.logic} compare/select"
 
 
-#: GCI, one (design, pose): the vector loop bodies of the block kernel (``_kernels._block_values``,
-#: the pose trigonometry of ``_trig_block``, the sums of ``_gci_task``), counted instruction by
-#: instruction in numba's optimised LLVM IR (:func:`ir_op_counts`; per vector iteration, divided by
-#: the poses it advances) on an AVX-512 host. Design constants hoisted out of the pose loop are not
-#: counted. Of the 406 flops, 78 are the two sincos, 3 the sums (a serial chain: no reassociation).
-GCI_POSE = OpCount("pose", flops=406, div=6, sqrt=7, logic=85)
+#: GCI, one (design, pose): the vector loop bodies of the block kernel (``_kernels._block_values``:
+#: its two passes, the legs and then 1/cond; not the rare-path ``_cond_fixup``), the pose
+#: trigonometry of ``_trig_block`` (its row copy and sincos loops) and the sums of ``_gci_task``,
+#: counted instruction by instruction in numba's optimised LLVM IR (per vector iteration, divided by
+#: the poses it advances; tests/test_bench_floor.py recounts it) on an AVX-512 host (issue 23, after
+#: the two-pass rewrite). Design constants hoisted out of the pose loop are not counted. Of the 404
+#: flops, 147 are the legs, 176 the 1/cond pass, 78 the two sincos, 3 the sums; logic: every vector
+#: compare, select, and/or/xor, fabs and floor (40 legs, 25 1/cond with its range check, 27 trig).
+#: The previous fused kernel counted the same way: 409 flops, 6 div, 7 sqrt, 79 logic.
+GCI_POSE = OpCount("pose", flops=404, div=5, sqrt=7, logic=92)
 
 #: The lane kernel's 3-DOF laws, one scenario-step (4 RK4 stages: 3 stages and the final update,
 #: ``control.sim._lanes`` and the generated ``_lanes_mrac``; the bench's variant: no gravity, no

@@ -21,10 +21,8 @@ import numba as nb
 import numpy as np
 
 from robomech.core.fastmath import SINCOS_MAX_ARG, sincos, sincos_branchless  # noqa: F401 (re-exported)
-from robomech.synthesis.puspu._cos3 import cos_third_acos, cos_third_acos_estrin  # noqa: F401 (re-exported)
-
-_THIRD = 1.0 / 3.0
-_SIXTH = 1.0 / 6.0
+from robomech.synthesis.puspu._cos3 import (_FAST_TR, _gram9, _inv_cond9, _inv_cond9_fast,  # noqa: F401
+                                            cos_third_acos, cos_third_acos_estrin)
 
 # fastmath is limited to {"contract"} (FMA) on the GCI hot path: never reassociation, which would
 # let drivers, threads and populations round differently. Every driver calls the same compiled
@@ -159,70 +157,12 @@ def _inverse_condition_reference(J, s):
 # sqrt or a select, with no libm call and no branch, so LLVM vectorises the pose loop (AVX2 /
 # AVX-512). It performs the same floating-point operations, in the same order, as the scalar
 # route above (``_leg_row`` / ``_inverse_condition_reference``) except for the largest
-# eigenvalue's ``cos(acos(r) / 3)``, which a Chebyshev series replaces (below). error_model
+# eigenvalue's ``cos(acos(r) / 3)``, which a Chebyshev series replaces (_cos3). error_model
 # "numpy": IEEE division (a 0/0 in an unreachable lane is masked, not raised), which also
-# removes the zero-division branch that blocks vectorisation. The fast twin contracts
-# multiply-adds into FMAs (``fastmath={"contract"}``, no reassociation) and evaluates the series
-# by Estrin's scheme; the exact twin keeps every rounding of the scalar route.
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _inv_cond9(j00, j01, j02, j10, j11, j12, j20, j21, j22, s, cos3=cos_third_acos):
-    """sigma_min / sigma_max of J diag(1, s, s), closed-form eigenvalues of J~^T J~, branch-free.
-
-    The closed form of :func:`_inverse_condition_reference` with selects for its early returns,
-    :func:`cos_third_acos` for ``cos(acos(rr) / 3)``, ``lmid + lmin`` from the second invariant,
-    and reciprocals shared where it had several divisions (vector division is the costliest
-    operation left), so it agrees with it to rounding, not bit for bit.
-    """
-    j01, j02 = j01 * s, j02 * s
-    j11, j12 = j11 * s, j12 * s
-    j21, j22 = j21 * s, j22 * s
-    det = (j00 * (j11 * j22 - j12 * j21) - j01 * (j10 * j22 - j12 * j20) + j02 * (j10 * j21 - j11 * j20))
-    m00 = j00 * j00 + j10 * j10 + j20 * j20
-    m11 = j01 * j01 + j11 * j11 + j21 * j21
-    m22 = j02 * j02 + j12 * j12 + j22 * j22
-    m01 = j00 * j01 + j10 * j11 + j20 * j21
-    m02 = j00 * j02 + j10 * j12 + j20 * j22
-    m12 = j01 * j02 + j11 * j12 + j21 * j22
-    tr = m00 + m11 + m22
-    qq = tr * _THIRD
-    p1 = m01 * m01 + m02 * m02 + m12 * m12
-    d0, d1, d2 = m00 - qq, m11 - qq, m22 - qq
-    p2 = d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * p1
-    p = math.sqrt(p2 * _SIXTH)
-    ip = 1.0 / p
-    b00, b11, b22 = d0 * ip, d1 * ip, d2 * ip
-    b01, b02, b12 = m01 * ip, m02 * ip, m12 * ip
-    rr = 0.5 * (b00 * (b11 * b22 - b12 * b12) - b01 * (b01 * b22 - b12 * b02) + b02 * (b01 * b12 - b11 * b02))
-    rr = -1.0 if rr < -1.0 else rr
-    rr = 1.0 if rr > 1.0 else rr
-    lmax = qq + 2.0 * p * cos3(rr)
-    # lmid + lmin from the second invariant c2 = sum of the principal 2x2 minors of M = the
-    # squared Frobenius norm of cof(J~) (sums of squares: no cancellation), not as tr - lmax,
-    # which loses eps * lmax / lmid relative when sigma_max >> sigma_mid
-    c00 = j11 * j22 - j12 * j21
-    c01 = j10 * j22 - j12 * j20
-    c02 = j10 * j21 - j11 * j20
-    c10 = j01 * j22 - j02 * j21
-    c11 = j00 * j22 - j02 * j20
-    c12 = j00 * j21 - j01 * j20
-    c20 = j01 * j12 - j02 * j11
-    c21 = j00 * j12 - j02 * j10
-    c22 = j00 * j11 - j01 * j10
-    c2 = (c00 * c00 + c01 * c01 + c02 * c02 + c10 * c10 + c11 * c11 + c12 * c12
-          + c20 * c20 + c21 * c21 + c22 * c22)
-    il = 1.0 / lmax
-    prod = det * det * il
-    ssum = (c2 - prod) * il
-    disc = ssum * ssum - 4.0 * prod
-    disc = 0.0 if disc < 0.0 else disc
-    lmid = 0.5 * (ssum + math.sqrt(disc))
-    # sqrt(lmin / lmax) with lmin = prod / lmid: one division (divisions dominate the cost)
-    x = math.sqrt(prod / (lmid * lmax))
-    x = 0.0 if (lmid <= 0.0 or prod <= 0.0) else x
-    x = 1.0 if p2 <= 1e-300 else x
-    return 0.0 if tr <= 0.0 else x
-
+# removes the zero-division branch that blocks vectorisation. The exact twin keeps every
+# rounding of the scalar route. The fast one contracts multiply-adds into FMAs
+# (``fastmath={"contract"}``, no reassociation), evaluates the series by Estrin's scheme, runs
+# two passes per block and has two divisions fewer on each pose's chain (``_inv_cond9_fast``).
 
 @nb.njit(cache=True, inline="always")
 def _inverse_condition(J, s):
@@ -267,8 +207,8 @@ def _leg_soa(ca, sa, px, py, rbca, rbsa, LL, umin, umax, br, cluL, clsL, z, sx, 
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _pose_value(kc, umin, umax, inv_s, z, sx, cx, sy, cy, cos3):
-    # one pose of one design: (1/cond or 0, reason code); kc: the design constants of _block_body
+def _legs9(kc, umin, umax, z, sx, cx, sy, cy):
+    # one pose of one design: (reason code, J row by row); kc: _design_kc
     ca0, ca1, ca2, sa0, sa1, sa2, px0, px1, px2, py0, py1, py2 = kc[0]
     rc0, rc1, rc2, rs0, rs1, rs2, LL0, LL1, LL2, cu0, cu1, cu2, cs0, cs1, cs2, b0, b1, b2 = kc[1]
     cxcy = cx * cy
@@ -283,20 +223,32 @@ def _pose_value(kc, umin, umax, inv_s, z, sx, cx, sy, cy, cos3):
                                  z, sx, cx, sy, cxcy, cysx, cxsy, sxsy, cy)
     r = r2 if r1 == 0 else r1
     r = r if r0 == 0 else r0
+    return r, a00, a01, a02, a10, a11, a12, a20, a21, a22
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _pose_value(kc, umin, umax, inv_s, z, sx, cx, sy, cy, cos3):
+    # one pose of one design: (1/cond or 0, reason code)
+    r, a00, a01, a02, a10, a11, a12, a20, a21, a22 = _legs9(kc, umin, umax, z, sx, cx, sy, cy)
     v = _inv_cond9(a00, a01, a02, a10, a11, a12, a20, a21, a22, inv_s, cos3)
     return (v if r == 0 else 0.0), r
 
 
+@nb.njit(cache=True, inline="always")
+def _design_kc(g, rb, L, br, clu, cls):
+    # a design's constants, hoisted out of the pose loops
+    L0, L1, L2 = L[0], L[1], L[2]
+    return ((g[0, 0], g[0, 1], g[0, 2], g[1, 0], g[1, 1], g[1, 2], g[2, 0], g[2, 1], g[2, 2], g[3, 0], g[3, 1], g[3, 2]),
+            (rb * g[0, 0], rb * g[0, 1], rb * g[0, 2], rb * g[1, 0], rb * g[1, 1], rb * g[1, 2], L0 * L0, L1 * L1, L2 * L2,
+             clu * L0, clu * L1, clu * L2, cls * L0, cls * L1, cls * L2, br[0], br[1], br[2]))
+
+
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def _block_body(g, rb, L, umin, umax, br, clu, cls, inv_s, T, j0, j1, x, code, cos3):
-    # the per-pose loop; compiled twice below, with and without FMA contraction (numba applies
-    # the caller's fastmath flags to what it inlines). Two interleaved halves: the pose body is
+    # the exact twin's per-pose loop (no contraction). Two interleaved halves: the pose body is
     # one long dependent chain (7 sqrt, 6 div), so one pose per lane left the core waiting on
     # latency (2 instructions per cycle); two independent chains per iteration fill it.
-    L0, L1, L2 = L[0], L[1], L[2]
-    kc = ((g[0, 0], g[0, 1], g[0, 2], g[1, 0], g[1, 1], g[1, 2], g[2, 0], g[2, 1], g[2, 2], g[3, 0], g[3, 1], g[3, 2]),
-          (rb * g[0, 0], rb * g[0, 1], rb * g[0, 2], rb * g[1, 0], rb * g[1, 1], rb * g[1, 2], L0 * L0, L1 * L1, L2 * L2,
-           clu * L0, clu * L1, clu * L2, cls * L0, cls * L1, cls * L2, br[0], br[1], br[2]))
+    kc = _design_kc(g, rb, L, br, clu, cls)
     n = j1 - j0
     h = n // 2
     jm = j0 + h
@@ -323,20 +275,50 @@ def _block_values(g, rb, L, umin, umax, br, clu, cls, inv_s, T, j0, j1, x, code)
     """Per pose j in [j0, j1) of one design: x[j - j0] = 1/cond (0 if unreachable), code = reason.
 
     g: :func:`_leg_constants`; L, br: (3,); T: (5, S) structure-of-arrays pose trigonometry.
-    FMA contraction on (a multiply and an add fuse into one rounding): agrees with
-    :func:`_block_values_exact` to about 1e-15 relative per pose, not bit for bit.
+    Two passes over the block: the legs (IK, J rows) into a (9, n) scratch, then
+    :func:`_inv_cond9_fast`; one fused body had more live values than the vector registers and
+    too many instructions for the core to overlap two poses' dependent chains. FMA contraction
+    and the fast closed form: agrees with :func:`_block_values_exact` to rounding, not bit for bit.
     """
-    _block_body(g, rb, L, umin, umax, br, clu, cls, inv_s, T, j0, j1, x, code, cos_third_acos_estrin)
+    kc = _design_kc(g, rb, L, br, clu, cls)
+    n = j1 - j0
+    W = np.empty((9, n))
+    w0, w1, w2, w3, w4, w5, w6, w7, w8 = W[0], W[1], W[2], W[3], W[4], W[5], W[6], W[7], W[8]
+    tz, tsx, tcx, tsy, tcy = T[0, j0:j1], T[1, j0:j1], T[2, j0:j1], T[3, j0:j1], T[4, j0:j1]
+    xx, cc = x[:n], code[:n]
+    for i in range(n):      # bare counter on 1-D slices: see _trig_block
+        cc[i], w0[i], w1[i], w2[i], w3[i], w4[i], w5[i], w6[i], w7[i], w8[i] = _legs9(
+            kc, umin, umax, tz[i], tsx[i], tcx[i], tsy[i], tcy[i])
+    bad = 0
+    for i in range(n):
+        v, safe = _inv_cond9_fast(w0[i], w1[i], w2[i], w3[i], w4[i], w5[i], w6[i], w7[i], w8[i], inv_s)
+        ok = cc[i] == 0
+        xx[i] = v if ok else 0.0
+        bad += 0 if (safe or not ok) else 1
+    if bad:
+        _cond_fixup(W, cc, inv_s, xx)
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _cond_fixup(W, code, inv_s, x):
+    # reachable poses outside _inv_cond9_fast's range (tr(M) beyond 1e40 or below 1e-40, or not
+    # finite): the wider-ranged _inv_cond9; a separate function keeps the scalar loop out of the vector one
+    for i in range(code.shape[0]):
+        j00, j01, j02, j10, j11, j12, j20, j21, j22 = W[0, i], W[1, i], W[2, i], W[3, i], W[4, i], W[5, i], W[6, i], \
+            W[7, i], W[8, i]
+        if code[i] == 0 and not _inv_cond9_fast(j00, j01, j02, j10, j11, j12, j20, j21, j22, inv_s)[1]:
+            x[i] = _inv_cond9(j00, j01, j02, j10, j11, j12, j20, j21, j22, inv_s, cos_third_acos_estrin)
 
 
 @nb.njit(cache=True, error_model="numpy")
 def _block_values_exact(g, rb, L, umin, umax, br, clu, cls, inv_s, T, j0, j1, x, code):
-    """:func:`_block_values` without contraction: every operation rounded as written (the
-    exact reference of the fast kernel's tests; same operations as the scalar route)."""
+    """:func:`_block_values` as it was, without contraction: every operation rounded as written
+    (the exact reference of the fast kernel's tests; same operations as the scalar route)."""
     _block_body(g, rb, L, umin, umax, br, clu, cls, inv_s, T, j0, j1, x, code, cos_third_acos)
 
 
-_SUB = 512     # poses per sub-block: buffers of ~36 kB stay in cache and on the malloc heap
+_SUB = 512     # poses per sub-block: buffers of ~64 kB with the block kernel's scratch stay in cache
+               # and on the malloc heap (256 or 128 poses per pass were slower)
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -373,11 +355,17 @@ def _gci_task(task, rp, rb, L, a1, a2, stroke, branch, cos_lim, scale, Q, T, nch
         _block_values(g, rbn, ln, umin, umax, brn, clu, cls, inv_s, src, o0, o0 + m, x, code)
         m8 = m - m % 8
         xr = x[:m8].reshape((m8 // 8, 8))
+        # the lanes in registers within a sub-block (through p1/p2 they were a loop-carried store
+        # and load per pose: 0.6 ns per pose against 0.25); same additions in the same order
+        a0, a1, a2, a3, a4, a5, a6, a7 = p1[0], p1[1], p1[2], p1[3], p1[4], p1[5], p1[6], p1[7]
+        q0, q1, q2, q3, q4, q5, q6, q7 = p2[0], p2[1], p2[2], p2[3], p2[4], p2[5], p2[6], p2[7]
         for r in range(m8 // 8):
-            for lane in range(8):
-                v = xr[r, lane]
-                p1[lane] += v
-                p2[lane] += v * v
+            v0, v1, v2, v3, v4, v5, v6, v7 = xr[r, 0], xr[r, 1], xr[r, 2], xr[r, 3], xr[r, 4], xr[r, 5], xr[r, 6], xr[r, 7]
+            a0, a1, a2, a3, a4, a5, a6, a7 = a0 + v0, a1 + v1, a2 + v2, a3 + v3, a4 + v4, a5 + v5, a6 + v6, a7 + v7
+            q0, q1, q2, q3 = q0 + v0 * v0, q1 + v1 * v1, q2 + v2 * v2, q3 + v3 * v3
+            q4, q5, q6, q7 = q4 + v4 * v4, q5 + v5 * v5, q6 + v6 * v6, q7 + v7 * v7
+        p1[0], p1[1], p1[2], p1[3], p1[4], p1[5], p1[6], p1[7] = a0, a1, a2, a3, a4, a5, a6, a7
+        p2[0], p2[1], p2[2], p2[3], p2[4], p2[5], p2[6], p2[7] = q0, q1, q2, q3, q4, q5, q6, q7
         for i in range(m8, m):
             v = x[i]
             p1[i - m8] += v
@@ -532,10 +520,13 @@ def _trig_body(Q, j0, j1, T, t0):
     x1 = np.empty(n)
     x2 = np.empty(n)
     big = 0
+    # the (n, 3) rows as one flat array (no copy when Q is C-contiguous): 0.43 ns per pose against
+    # 1.3 for Q[j0 + i, k] (whose offset index LLVM could not turn into interleaved loads)
+    q = np.ascontiguousarray(Q[j0:j1]).reshape(-1)
     for i in range(n):
-        z[i] = Q[j0 + i, 0]
-        a = Q[j0 + i, 1]
-        b = Q[j0 + i, 2]
+        z[i] = q[3 * i]
+        a = q[3 * i + 1]
+        b = q[3 * i + 2]
         x1[i] = a
         x2[i] = b
         big += not (abs(a) <= SINCOS_MAX_ARG and abs(b) <= SINCOS_MAX_ARG)
