@@ -55,6 +55,11 @@ def register(subparsers) -> None:
                             "never a finger/gripper branch; the run says which)")
         p.add_argument("--payloads", type=cli_common.vector_arg("mass"), default=None,
                        help="payload masses (kg), comma-separated (replace the config's)")
+        p.add_argument("--dt", type=cli_common.quantity_arg("time", lo=MIN_DT, hi=MAX_DT), default=None,
+                       help="RK4 step (s, or e.g. '0.1ms'; replaces the config's dt" +
+                            (" and tune.dt" if name == "tune" else "") + "; the recording interval is kept); "
+                       "default: the config's, or with --urdf/--mjcf/--dh and no --config the built-in 1 ms, "
+                       "made smaller where the arm's closed loop needs it (the run says so)")
         cli_common.add_out(p)
         cli_common.add_json(p)
         p.set_defaults(func={"simulate": _cmd_simulate, "compare": _cmd_compare, "tune": _cmd_tune}[name],
@@ -116,6 +121,11 @@ def _cmd_plant(args):
 
 
 MAX_PAYLOADS = 100
+#: the range of --dt (s)
+MIN_DT, MAX_DT = 1e-7, 0.1
+#: the most RK4 steps per scenario the built-in robot config may choose for itself (a smaller step than that
+#: needs --dt or a config of gains that suit the arm)
+MAX_AUTO_STEPS = 2_000_000
 
 
 def _load(args):
@@ -151,19 +161,68 @@ def _load_with_base(args):
         upd["plant"] = plant.model_copy(update={"payload_link": args.payload_link})
     if getattr(args, "payloads", None) is not None:
         pays = [float(x) for x in args.payloads]
-        if not 1 <= len(pays) <= MAX_PAYLOADS or min(pays) < 0:
+        if not 1 <= len(pays) <= MAX_PAYLOADS:
             raise ConfigError("--payloads", len(pays), "entries", f"1 to {MAX_PAYLOADS} non-negative masses (kg)")
+        if min(pays) < 0:
+            raise ConfigError("--payloads", min(pays), "kg", "a payload mass must be non-negative")
         plant = upd.get("plant", cfg.plant)
         upd["plant"] = plant.model_copy(update={"payloads": pays})
+    if getattr(args, "dt", None) is not None:
+        upd.update(_with_dt(cfg, args.dt))
+        if getattr(args, "func", None) is _cmd_tune:
+            upd["tune"] = cfg.tune.model_copy(update={"dt": float(args.dt)})
     if upd:
         cfg = cfg.model_copy(update=upd)
     return cfg, base
 
 
-def _run(cfg, base=None):
-    """``(kind, nominal, controllers, result)``: kind ``kernels``, ``robot`` or ``siso`` (robots.build.plan)."""
+def _with_dt(cfg, dt) -> dict:
+    """``dt`` and a ``record_every`` that keeps the config's recording interval (``dt * record_every``)."""
+    return {"dt": float(dt), "record_every": max(1, int(round(cfg.dt * cfg.record_every / float(dt))))}
+
+
+def _ran_with(cfg, res):
+    """``cfg`` with the step that ran (a fitted one, :func:`_fit_dt`), so results.json's provenance says it."""
+    dt = getattr(res, "dt", None)
+    return cfg if dt is None or float(dt) == cfg.dt else cfg.model_copy(update=_with_dt(cfg, dt))
+
+
+def _auto_dt(args) -> bool:
+    """The built-in robot config (a robot flag, no --config, no --dt): its 1 ms step is fitted to the arm."""
+    return (args.config is None and getattr(args, "dt", None) is None
+            and any(getattr(args, k, None) for k in ("urdf", "mjcf", "dh")))
+
+
+def _fit_dt(cfg, nominal, ctrls, ref):
+    """The built-in config's step on this arm (:func:`robomech.control.robots.sim.stable_dt`); a smaller one
+    than the config's is announced on stderr at once (also under --json: the run may take a while) and
+    returned with ``record_every``."""
+    import sys
+
+    from robomech.control.robots.sim import stable_dt
+    from robomech.core.errors import ConfigError
+
+    dt, rho = stable_dt(nominal, ctrls, ref, payloads=list(cfg.plant.payloads), dt_max=cfg.dt)
+    if dt >= cfg.dt:
+        return cfg
+    if cfg.t_end / dt > MAX_AUTO_STEPS:
+        raise ConfigError("dt", dt, "s", f"the built-in move needs dt <= {dt:g} s on this arm (closed-loop rate "
+                          f"{rho:.3g} 1/s: stiff gains on light links), more than {MAX_AUTO_STEPS:.0e} steps in "
+                          f"t_end = {cfg.t_end:g} s; pass --dt, or --config with gains for this arm")
+    print(f"robomech: note: dt = {dt:g} s instead of the built-in {cfg.dt:g} s ({cfg.t_end / dt:,.0f} steps per "
+          f"scenario): this arm's closed loop is stiff (rate {rho:.3g} 1/s; RK4 is accurate for dt * rate <= 0.5); "
+          "--dt sets the step", file=sys.stderr, flush=True)
+    return cfg.model_copy(update=_with_dt(cfg, dt))
+
+
+def _run(cfg, base=None, auto_dt: bool = False):
+    """``(kind, nominal, controllers, result)``: kind ``kernels``, ``robot`` or ``siso`` (robots.build.plan).
+
+    ``auto_dt`` (the built-in robot config): a robot plan's step is made small enough for the arm
+    (:func:`_fit_dt`); the result's ``dt`` is the step that ran."""
     from robomech.control.config import make_reference
     from robomech.control.robots.build import make_controller, make_plant, plan
+    from robomech.core.errors import ConfigError
 
     kind = plan(cfg)
     if kind == "siso":
@@ -185,8 +244,16 @@ def _run(cfg, base=None):
     else:
         from robomech.control.robots.sim import simulate_arm
 
-        res = simulate_arm(nominal, ctrls, ref, payloads=list(cfg.plant.payloads), t_end=cfg.t_end, dt=cfg.dt,
-                           record_every=cfg.record_every, on_divergence="record")
+        if auto_dt:
+            cfg = _fit_dt(cfg, nominal, ctrls, ref)
+        try:
+            res = simulate_arm(nominal, ctrls, ref, payloads=list(cfg.plant.payloads), t_end=cfg.t_end, dt=cfg.dt,
+                               record_every=cfg.record_every, on_divergence="record")
+        except ConfigError as e:
+            if e.path == "dt" and "too large for RK4" in (e.rule or ""):
+                raise ConfigError("dt", e.value, "s", f"{e.rule} (--dt on the command line, or the config's dt)") \
+                    from None
+            raise
     return kind, nominal, ctrls, res
 
 
@@ -261,7 +328,8 @@ def _cmd_simulate(args):
     from robomech.cli.common import Output
 
     cfg, base = _load_with_base(args)
-    kind, nominal, _, res = _run(cfg, base)
+    kind, nominal, _, res = _run(cfg, base, auto_dt=_auto_dt(args))
+    cfg = _ran_with(cfg, res)
     if kind == "siso":
         from robomech.control.siso import summary as siso_summary
 
@@ -272,7 +340,8 @@ def _cmd_simulate(args):
                  for s in data["scenarios"]]
         return Output(data, "\n".join(lines))
     data = {"simulator": kind, "plant": _plant_info(kind, nominal), "grid_shape": list(res.grid_shape),
-            "scenarios": _metrics(res, cfg.band), "failures": list(res.failures), **_engine(kind, res)}
+            "dt_s": float(res.dt), "scenarios": _metrics(res, cfg.band), "failures": list(res.failures),
+            **_engine(kind, res)}
     if hasattr(nominal, "theta_names") and any(res.n_est):
         data["theta_names"] = list(nominal.theta_names())
         data["theta_true"] = [float(v) for v in nominal.theta()]
@@ -307,8 +376,10 @@ def _convergence_table(cfg, res):
     table = []
     for p, m in enumerate(cfg.plant.payloads):
         row = {f: (None if not np.isfinite(g[p, c]) else float(g[p, c])) for c, f in enumerate(names)}
-        order = sorted(names, key=lambda f: np.inf if row[f] is None else row[f])
-        table.append({"payload_kg": float(m), "convergence_s": row, "fastest_first": order})
+        # only a controller that settled is ranked: with none settled there is no fastest
+        order = sorted((f for f in names if row[f] is not None), key=lambda f: row[f])
+        table.append({"payload_kg": float(m), "convergence_s": row, "fastest_first": order,
+                      "not_settled": [f for f in names if row[f] is None]})
     return table
 
 
@@ -323,15 +394,17 @@ def _cmd_compare(args):
     from robomech.cli.common import Output
 
     cfg, base = _load_with_base(args)
-    kind, nominal, _, res = _run(cfg, base)
+    kind, nominal, _, res = _run(cfg, base, auto_dt=_auto_dt(args))
+    cfg = _ran_with(cfg, res)
     _no_siso(kind, "compare")
     table = _convergence_table(cfg, res)
-    data = {"simulator": kind, "band": cfg.band, "t_end_s": cfg.t_end, "table": table,
+    data = {"simulator": kind, "band": cfg.band, "t_end_s": cfg.t_end, "dt_s": float(res.dt), "table": table,
             "scenarios": _metrics(res, cfg.band), "failures": list(res.failures), **_engine(kind, res)}
     _write(args, cfg, data, res, kind, nominal)
     lines = [f"{r['payload_kg']:6.1f} kg: " + "  ".join(
         f"{f} {'not settled' if r['convergence_s'][f] is None else format(r['convergence_s'][f], '.2f') + ' s'}"
-        for f in r["convergence_s"]) + f"   fastest: {r['fastest_first'][0]}" for r in table]
+        for f in r["convergence_s"]) + "   fastest: " + (r["fastest_first"][0] if r["fastest_first"] else
+                                                         "none (no controller settled)") for r in table]
     return Output(data, "\n".join(lines + _engine_line(data)))
 
 
@@ -375,8 +448,9 @@ def _cmd_tune(args):
                       "protocol": tr.protocol})
     cfg2 = cfg.model_copy(update={"controllers": [ControllerConfig(family=t["family"], gains=t["gains"])
                                                   for t in tuned]})
-    _, nominal, _, res = _run(cfg2, base)
-    data = {"simulator": kind, "tuned": tuned, "table": _convergence_table(cfg2, res),
+    _, nominal, _, res = _run(cfg2, base, auto_dt=_auto_dt(args))
+    cfg = _ran_with(cfg, res)
+    data = {"simulator": kind, "tuned": tuned, "dt_s": float(res.dt), "table": _convergence_table(cfg2, res),
             "failures": list(res.failures), **_engine(kind, res)}
     _write(args, cfg, data, res, kind, nominal)
     lines = [f"{t['family']:<16} cost {t['cost']:.4g}  " + ", ".join(f"{k}={v:.4g}" for k, v in t["gains"].items())

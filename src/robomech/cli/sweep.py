@@ -76,10 +76,15 @@ def sweep_handler(args, group: str, prefixes: tuple[str, ...]):
     rep = run_sweep(cfg, args.out, resume=args.resume, retry_failed=args.retry_failed,
                     progress=None if not args.json else False, notify=_notify)
     data = rep.to_dict()
+    data["failed_scenarios"] = _failed_scenarios(rep.out)
+    # done / failed count tasks; a task that ran can still hold failed scenarios (diverged, refused)
+    bad = data["failed_scenarios"]
     text = (f"sweep {cfg.kind}: {rep.n_scenarios} scenarios in {rep.n_tasks} tasks "
-            f"({rep.executor.get('executor')}); done {rep.done}, failed {rep.failed}, "
+            f"({rep.executor.get('executor')}); tasks done {rep.done}, failed {rep.failed}, "
             f"skipped (already finished) {rep.skipped}; {data['scenarios_per_s']:.4g} scenarios/s\n"
-            f"results: {data['results_csv']}")
+            + (f"failed scenarios: {bad} of {rep.n_scenarios} (the reason is in results.csv's 'reason' column)\n"
+               if bad else "")
+            + f"results: {data['results_csv']}")
     for f in rep.failures[:10]:
         text += f"\nfailed task {f['task']} after {f['attempts']} attempt(s): {f['reason']}"
     return Output(data, text)
@@ -117,3 +122,15 @@ def register_puspu(subparsers) -> None:
 def register_control(subparsers) -> None:
     """``robomech control sweep``: controller/payload/gain grids, resumable, on any executor."""
     add_sweep_command(subparsers, "control", ("control.", "builtin."), "control.simulate")
+
+
+def _failed_scenarios(out):
+    """The failed scenarios of the run folder ``out`` (its ``summary.json``), or None when it has none."""
+    import json
+    from pathlib import Path
+
+    try:
+        n = json.loads((Path(out) / "summary.json").read_text()).get("failed_scenarios")
+    except (OSError, ValueError):
+        return None
+    return int(n) if isinstance(n, int) else None

@@ -130,12 +130,14 @@ def _check_budget(n_gains: int, *, t_end: float, dt: float, maxiter: int, popsiz
 
 def search(family: str, nominal, evaluate, *, t_end: float, dt: float, tau_max=np.inf, seed: int = 0,
            maxiter: int = 15, popsize: int = 8, bounds: dict | None = None, fixed: dict | None = None,
-           progress=None, simulator: str = "") -> TuneResult:
+           progress=None, simulator: str = "", check=None) -> TuneResult:
     """The protocol's differential evolution over ``family``'s gains (log10 space).
 
     ``evaluate(controllers) -> cost array`` simulates one generation (a list of controllers built by
     :func:`build` on ``nominal``) in one batched call. ``progress(total, label)`` (optional) returns a
-    :class:`robomech.core.progress.Progress`, advanced once per generation.
+    :class:`robomech.core.progress.Progress`, advanced once per generation. ``check(corner)`` (optional)
+    is called before the search with the box's upper corner (every searched gain at its upper bound, the
+    fixed ones as given; linear values) and may refuse the run.
     """
     from contextlib import nullcontext
 
@@ -154,6 +156,8 @@ def search(family: str, nominal, evaluate, *, t_end: float, dt: float, tau_max=n
             raise ConfigError(f"bounds.{k}", [lo, hi], "log10", "must be finite with lower < upper")
     lb = [box[k] for k in names]
     _check_budget(len(names), t_end=t_end, dt=dt, maxiter=maxiter, popsize=popsize)
+    if check is not None:
+        check(dict(fixed, **{k: float(10.0 ** float(box[k][1])) for k in names}))
     count = [0]
     bar_cm = progress(maxiter + 1, f"tune {family}") if progress is not None else nullcontext()
 
@@ -223,13 +227,32 @@ def tune_arm(family: str, nominal, reference, *, t_end: float, tau_max=np.inf, d
     :func:`robomech.control.robots.sim.simulate_arm` call on the list of the population's controllers
     (step check off, divergence recorded: a diverged candidate costs ``1e6``, as in :func:`tune`).
     Same cost (:func:`itae_cost`), seeds, population, iterations and gain bounds as :func:`tune`.
+
+    The step is checked first at the box's upper corner (every searched gain at its upper bound): where
+    ``dt`` times that closed loop's rate (linearised at the start, as the step check does) exceeds 2.5, the
+    step check's refusal, candidates up there may diverge by RK4 instability rather than by their gains
+    (scored ``1e6`` like an unstable controller: the box is cut unseen) or, held by the torque limit, be
+    simulated inaccurately. The search runs as asked and a ``RuntimeWarning`` names the step that would do.
     """
-    from robomech.control.robots.sim import simulate_arm
+    import warnings
+
+    from robomech.control.robots.sim import simulate_arm, stable_dt
 
     def evaluate(ctrls):
         res = simulate_arm(nominal, ctrls, reference, t_end=t_end, dt=dt, record_every=10, check_step=False,
                            xmax=1e8, on_divergence="record")
         return itae_cost(res)
 
+    def check(corner):
+        # the largest step of the 1-2-5 series the corner can take (dt * rate <= 2.5)
+        ok, rho = stable_dt(nominal, [build(family, corner, nominal, tau_max)], reference, dt_max=dt, target=2.5)
+        if ok < dt:
+            warnings.warn(f"tune.dt = {dt:g} s is too large for the search box of {family} on this arm: at its upper "
+                          f"corner ({', '.join(f'{k}={v:.3g}' for k, v in corner.items())}) the closed-loop rate is "
+                          f"{rho:.3g} 1/s, dt * rate = {rho * dt:.3g} > 2.5, so candidates there may diverge "
+                          f"numerically (scored as unstable) or be simulated inaccurately; tune.dt <= {ok:.3g} s "
+                          "or lower upper bounds avoid it", RuntimeWarning, stacklevel=4)
+
     return search(family, nominal, evaluate, t_end=t_end, dt=dt, tau_max=tau_max, seed=seed, maxiter=maxiter,
-                  popsize=popsize, bounds=bounds, fixed=fixed, progress=progress, simulator="robots.sim.simulate_arm")
+                  popsize=popsize, bounds=bounds, fixed=fixed, progress=progress, simulator="robots.sim.simulate_arm",
+                  check=check)

@@ -218,7 +218,8 @@ class RobotArm:
     def _Y(self, c, z, a):
         import pinocchio as pin
 
-        return np.array(pin.computeJointTorqueRegressor(self._model, self._data, c, z, a))
+        # (n, 10 n): eigenpy hands a one-row matrix back as a 1-D array (a 1-DOF arm)
+        return np.array(pin.computeJointTorqueRegressor(self._model, self._data, c, z, a)).reshape(self.n, -1)
 
     def regressor(self, q, qd, v, a) -> np.ndarray:
         """``W(q, qd, v, a)`` with ``W theta = M a + C(q, qd) v + g + f(qd)``, shape ``(n, 10 n + 3 n)``."""
@@ -243,11 +244,16 @@ class RobotArm:
                 "armature_kg_m2": self.armature.tolist(), "notes": list(self.notes)}
 
 
-def _opts_notes(locked, payload_link, chosen):
+def _opts_notes(locked, payload_link, chosen, mimic=()):
     notes = []
-    if locked:
-        notes.append(f"locked at 0 (off the main chain): {', '.join(locked[:12])}"
-                     + (f" and {len(locked) - 12} more" if len(locked) > 12 else ""))
+    off = [j for j in locked if j not in mimic]
+    if off:
+        notes.append(f"locked at 0 (off the main chain): {', '.join(off[:12])}"
+                     + (f" and {len(off) - 12} more" if len(off) > 12 else ""))
+    on = [j for j in locked if j in mimic]
+    if on:
+        notes.append(f"locked at 0 (<mimic> joints: not coupled to the joint they mimic): {', '.join(on[:12])}"
+                     + (f" and {len(on) - 12} more" if len(on) > 12 else ""))
     notes.append(f"payload link {payload_link!r}" + (" (chosen: deepest link of the longest actuated chain, finger/"
                                                       "gripper branches excluded)" if chosen else ""))
     return notes
@@ -291,13 +297,15 @@ def load_urdf(path, *, payload_link: str | None = None, **opts) -> RobotArm:
     if "coulomb" not in opts or opts["coulomb"] is None:
         opts["coulomb"] = [tree.joints[j].friction for j in chain]
     opts.setdefault("name", __import__("os").path.basename(str(path)))
-    return RobotArm(model, payload_frame=link, source=str(path), notes=_opts_notes(locked, link, payload_link is None),
-                    **opts)
+    mimic = [j for j in locked if tree.joints[j].mimic]
+    return RobotArm(model, payload_frame=link, source=str(path),
+                    notes=_opts_notes(locked, link, payload_link is None, mimic), **opts)
 
 
 def load_mjcf(path, *, payload_link: str | None = None, **opts) -> RobotArm:
     """A :class:`RobotArm` from an MJCF file (read by Pinocchio): hinge and slide joints (ball and free joints
-    refused); the main chain as for a URDF, from Pinocchio's joint tree and body names."""
+    refused), every ``<inertial>`` checked (:func:`robomech.control.robots.urdf.check_mjcf_inertials`); the
+    main chain as for a URDF, from Pinocchio's joint tree and body names."""
     import pinocchio as pin
 
     from robomech.control.robots.urdf import FINGER_PATTERN, read_xml
@@ -314,6 +322,9 @@ def load_mjcf(path, *, payload_link: str | None = None, **opts) -> RobotArm:
         seen.add(nm)
     if root.find(".//freejoint") is not None:
         raise ModelValidationError(f"{path}: freejoint", None, "", "not supported: a fixed-base arm")
+    from robomech.control.robots.urdf import check_mjcf_inertials
+
+    check_mjcf_inertials(root, str(path))
     try:
         full = pin.buildModelFromMJCF(str(path))
     except (ValueError, RuntimeError) as e:

@@ -246,6 +246,28 @@ def closed_loop_rate(loop: _Loop, t: float = 0.0) -> float:
     return float(np.abs(np.linalg.eigvals(numjac(lambda x: loop.rhs(t, x)[0], loop.x0()))).max())
 
 
+def stable_dt(arm, controllers, references, *, payloads=None, dt_max: float = 1e-3, target: float = 0.5):
+    """``(dt, rho)``: the largest step of the 1-2-5 series (``1e-3, 5e-4, 2e-4, 1e-4, ...``) at most
+    ``dt_max`` with ``dt * rho <= target`` for every scenario of the grid payloads x controllers x
+    references (``rho``: the largest :func:`closed_loop_rate`, 1/s, the quantity the step check of
+    :func:`simulate_arm` judges: it refuses ``dt * rho > 2.5`` and warns above 0.5). A stiff closed loop
+    (stiff gains on a light link, e.g. a wrist without its motor's armature) needs a small step; ``dt_max``
+    when ``rho`` is 0 or not finite (the step check then judges).
+    """
+    ctrls = list(controllers) if isinstance(controllers, (list, tuple)) else [controllers]
+    refs = list(references) if isinstance(references, (list, tuple)) else [references]
+    arms = [arm] if payloads is None else [arm.with_payload(float(m)) for m in payloads]
+    if not (np.isfinite(dt_max) and dt_max > 0) or not (np.isfinite(target) and target > 0):
+        raise ConfigError("dt_max", float(dt_max), "s", "dt_max and target must be positive and finite")
+    rho = max(closed_loop_rate(_Loop(a, c, r)) for a in arms for c in ctrls for r in refs)
+    if not (np.isfinite(rho) and rho * dt_max > target):
+        return float(dt_max), float(rho)
+    want = target / rho
+    k = np.floor(np.log10(want))
+    dt = max(float(f"{m}e{int(k)}") for m in (1, 2, 5) if m * 10.0 ** k <= want * (1 + 1e-12))
+    return dt, float(rho)
+
+
 def simulate_arm(arm, controllers, references, *, payloads=None, t_end: float, dt: float = 1e-3,
                  record_every: int = 10, xmax: float = 1e10, check_step: bool = True,
                  on_divergence: str = "raise", engine: str = "auto"):

@@ -4,14 +4,16 @@
 an unknown type, a link with two parents, ... silently or with a raw exception): a regular file of at
 most :data:`~robomech.control.plants.MAX_URDF_BYTES` without a DTD; one ``<robot>``; unique link and
 joint names; joint types ``revolute``, ``continuous``, ``prismatic`` or ``fixed`` (``floating`` and
-``planar`` are refused: a fixed-base arm; a revolute or prismatic joint needs its ``<limit>``); every joint with an existing parent and child link, no link
-with two parents, one root, every link reachable; ``<dynamics damping friction>`` finite and
-non-negative; every ``origin`` finite, every actuated joint's axis finite and non-zero; and, for every link
-an actuated joint moves, an ``<inertial>`` with a finite mass >= 0 whose inertia (about the CoM) is
-positive semi-definite and, for a massive link, satisfies the triangle inequality of its principal moments
-(``I1 + I2 >= I3``; a massless link needs none). Links fixed to the base do not move and are not checked.
-Errors name the file, the link or joint and the rule (:class:`~robomech.core.errors.ModelValidationError`,
-exit 2).
+``planar`` are refused: a fixed-base arm); a revolute or prismatic joint needs its ``<limit>``, and a limit
+of an actuated joint has ``effort`` and ``velocity`` (both >= 0), finite numbers and ``lower <= upper``;
+every joint with an existing parent and child link, no link with two parents, one root, every link
+reachable; ``<dynamics damping friction>`` finite and non-negative; every ``origin`` finite, every
+actuated joint's axis finite and non-zero; and, for every link an actuated joint moves, an
+``<inertial>`` with a finite mass in ``[0, MAX_LINK_MASS]`` whose inertia (about the CoM; entries at most
+``MAX_LINK_INERTIA``) is positive semi-definite and, for a massive link, satisfies the triangle inequality
+of its principal moments (``I1 + I2 >= I3``; a massless link needs none). Links fixed to the base do not
+move and are not checked. Errors name the file, the link or joint and the rule
+(:class:`~robomech.core.errors.ModelValidationError`, exit 2).
 
 :func:`main_chain` picks the serial chain of a tree: the path from the root with the most actuated
 joints (revolute, continuous, prismatic; not ``<mimic>``), never entering a finger/gripper branch (an
@@ -37,6 +39,9 @@ ACTUATED = ("revolute", "continuous", "prismatic")
 KNOWN_TYPES = ACTUATED + ("fixed", "floating", "planar")
 #: the most joints a description may have
 MAX_JOINTS = 1000
+#: bounds of a link's mass (kg) and inertia entries (kg m^2): far above any arm's, far below overflow
+MAX_LINK_MASS = 1e6
+MAX_LINK_INERTIA = 1e6
 
 
 def read_xml(path, root_tag: str, what: str):
@@ -147,6 +152,9 @@ def read_urdf_tree(path) -> UrdfTree:
         parent_of[ends["child"]] = name
         if jtype in ("revolute", "prismatic") and el.find("limit") is None:
             raise ModelValidationError(f"{where}.limit", None, "", f"a {jtype} joint needs <limit> (URDF)")
+        if jtype in ACTUATED:
+            for lim in el.findall("limit"):
+                _check_limit(lim, jtype, f"{where}.limit")
         dyn = el.find("dynamics")
         joints[name] = JointInfo(name, jtype, ends["parent"], ends["child"], el.find("mimic") is not None,
                                  _dyn(dyn, "damping", where) if dyn is not None else 0.0,
@@ -196,6 +204,24 @@ def read_urdf_tree(path) -> UrdfTree:
     return UrdfTree(f, links, joints, roots[0], children, massless)
 
 
+def _check_limit(lim, jtype: str, where: str) -> None:
+    """A joint's ``<limit>``: ``effort`` and ``velocity`` given (URDF; Pinocchio's reader fails without them),
+    finite numbers (``lower``/``upper`` default 0), ``effort`` and ``velocity`` >= 0 and, on a revolute or
+    prismatic joint, ``lower <= upper`` (a continuous joint's position limits are ignored)."""
+    missing = [k for k in ("effort", "velocity") if lim.get(k) is None]
+    if missing:
+        raise ModelValidationError(where, None, "", f"missing attribute {missing[0]!r}: a joint's <limit> needs "
+                                   "effort and velocity (URDF)")
+    vals = {k: float(_numbers(lim, k, 1, where, "0")[0]) for k in ("lower", "upper", "effort", "velocity")}
+    unit = "m" if jtype == "prismatic" else "rad"
+    for k, u in (("effort", "N" if jtype == "prismatic" else "N m"), ("velocity", f"{unit}/s")):
+        if vals[k] < 0:
+            raise ModelValidationError(f"{where}.{k}", vals[k], u, "must be non-negative")
+    if jtype != "continuous" and vals["lower"] > vals["upper"]:
+        raise ModelValidationError(f"{where}.lower", vals["lower"], unit, f"must not exceed upper = "
+                                   f"{vals['upper']:g} {unit}")
+
+
 def _check_inertial(inertial, where: str) -> float:
     for o in inertial.findall("origin"):
         _numbers(o, "xyz", 3, f"{where}.origin", "0 0 0")
@@ -206,6 +232,8 @@ def _check_inertial(inertial, where: str) -> float:
     m = float(_numbers(mass_el, "value", 1, f"{where}.mass")[0])
     if not m >= 0:
         raise ModelValidationError(f"{where}.mass", m, "kg", "must be positive (or 0: a massless link)")
+    if m > MAX_LINK_MASS:
+        raise ModelValidationError(f"{where}.mass", m, "kg", f"at most {MAX_LINK_MASS:g} kg (a link of a robot arm)")
     el = inertial.find("inertia")
     if el is None:
         if m > 0:
@@ -213,7 +241,11 @@ def _check_inertial(inertial, where: str) -> float:
         return m
     ixx, ixy, ixz, iyy, iyz, izz = (float(_numbers(el, k, 1, f"{where}.inertia", "0")[0])
                                     for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))
-    eig = np.linalg.eigvalsh(np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]))
+    I = np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    if np.abs(I).max() > MAX_LINK_INERTIA:
+        raise ModelValidationError(f"{where}.inertia", float(np.abs(I).max()), "kg*m^2",
+                                   f"entries at most {MAX_LINK_INERTIA:g} kg*m^2 in magnitude")
+    eig = np.linalg.eigvalsh(I)
     scale = max(abs(eig).max(), 1e-300)
     if eig.min() < -max(1e-9 * scale, 1e-15):
         raise ModelValidationError(f"{where}.inertia", [float(e) for e in eig], "kg*m^2",
@@ -222,6 +254,41 @@ def _check_inertial(inertial, where: str) -> float:
         raise ModelValidationError(f"{where}.inertia", [float(e) for e in eig], "kg*m^2",
                                    "principal moments violate the triangle inequality I1 + I2 >= I3")
     return m
+
+
+def check_mjcf_inertials(root, path: str) -> None:
+    """Every ``<inertial>`` of an MJCF file (Pinocchio's reader takes a negative mass or a NaN inertia as it
+    is): ``mass`` finite in ``[0, MAX_LINK_MASS]``, ``pos`` (3) / ``quat`` (4) finite, ``diaginertia`` (3) or
+    ``fullinertia`` (6: xx yy zz xy xz yz) finite, entries at most ``MAX_LINK_INERTIA``, positive
+    semi-definite and, with mass, the triangle inequality of the principal moments. Errors name the body."""
+    for body in root.iter("body"):
+        for inertial in body.findall("inertial"):
+            where = f"{path}: body {body.get('name', '?')!r}.inertial"
+            m = float(_numbers(inertial, "mass", 1, f"{where}.mass")[0])
+            if not m >= 0:
+                raise ModelValidationError(f"{where}.mass", m, "kg", "must be positive (or 0: a massless body)")
+            if m > MAX_LINK_MASS:
+                raise ModelValidationError(f"{where}.mass", m, "kg", f"at most {MAX_LINK_MASS:g} kg (a link of a "
+                                           "robot arm)")
+            _numbers(inertial, "pos", 3, f"{where}.pos", "0 0 0")
+            if inertial.get("quat") is not None:
+                _numbers(inertial, "quat", 4, f"{where}.quat")
+            if inertial.get("fullinertia") is not None:
+                xx, yy, zz, xy, xz, yz = _numbers(inertial, "fullinertia", 6, f"{where}.fullinertia")
+            else:
+                xx, yy, zz = _numbers(inertial, "diaginertia", 3, f"{where}.diaginertia", "0 0 0")
+                xy = xz = yz = 0.0
+            I = np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]], dtype=float)
+            if np.abs(I).max() > MAX_LINK_INERTIA:
+                raise ModelValidationError(f"{where}.inertia", float(np.abs(I).max()), "kg*m^2",
+                                           f"entries at most {MAX_LINK_INERTIA:g} kg*m^2 in magnitude")
+            eig = np.linalg.eigvalsh(I)
+            if eig.min() < -max(1e-9 * max(abs(eig).max(), 1e-300), 1e-15):
+                raise ModelValidationError(f"{where}.inertia", [float(e) for e in eig], "kg*m^2",
+                                           "must be positive semi-definite (principal moments >= 0)")
+            if m > 0 and eig[0] + eig[1] < eig[2] * (1 - 1e-6) - 1e-12:
+                raise ModelValidationError(f"{where}.inertia", [float(e) for e in eig], "kg*m^2",
+                                           "principal moments violate the triangle inequality I1 + I2 >= I3")
 
 
 def main_chain(tree: UrdfTree, payload_link: str | None = None) -> tuple[list[str], str]:
