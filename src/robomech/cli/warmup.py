@@ -92,7 +92,9 @@ def _robot_cases(args) -> list:
                        urdf=args.urdf, mjcf=args.mjcf, dh=args.dh)
         cfg, base = _load_with_base(ns)   # the robot is read (and refused) here, before any compile
         laws = ", ".join(c.name or c.family or c.law for c in cfg.controllers)
-        cfg = cfg.model_copy(update={"t_end": 2 * cfg.dt, "record_every": 1})
+        # two tiny steps: the compiled variants depend on the arm and the laws, not on dt, and at 1 us even
+        # a stiff arm passes the step check
+        cfg = cfg.model_copy(update={"dt": 1e-6, "t_end": 2e-6, "record_every": 1})
 
         def run(cfg=cfg, base=base):
             import warnings
