@@ -18,7 +18,11 @@ So this script writes each stage out, one function per law and arm size 1-3: eve
 joint is its own block of statements, the arrays are touched only in the function itself, and the
 helpers it calls take numbers only (``_lanes_common``: trigonometry, plant, solve). Operations
 and their order are those of the scalar kernels (``_scalar._rhs_fast``), which fixes the
-floating-point result; the lane tests compare against the generic kernel to 1e-12.
+floating-point result; the lane tests compare against the generic kernel to 1e-12. Two departures
+(issue 23, both exact or within an ulp): the accumulator is ``ACC + w k`` (``w`` 1 in the first
+stage, 2 after) with the final update resetting ``ACC`` to zero, where ``_lanes_common._emit``
+selects ``k`` or ``ACC + 2 k`` per state; and the Coulomb columns' ``tanh(qd / eps)`` take
+``qd * (1 / eps)``, one division per lane for the ``n`` arguments.
 
 Run ``python tools/gen_lane_mrac.py`` after changing this file; a test checks that the module in
 the tree is this script's output.
@@ -56,7 +60,7 @@ import numba as nb
 
 from robomech.control.sim._lanes_common import (BA, BI, BO, BT, BX, LN, O_STICKY, O_TAU, R_CEPS, R_G, R_GRAV, R_R,
                                                 R_RD, R_TH, R_XMAX, _plant, _trig)
-from robomech.core.fastmath import tanh_branchless'''
+from robomech.core.fastmath import ABS_BITS, f64_bits, tanh_of_half'''
 
 DECOR = '\n\n@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})\n'
 I8 = " " * 8
@@ -89,9 +93,10 @@ def _emit_state(row, k):
             f"    v = {x} + dt6 * ({a} + k)",
             f"    {x} = v",
             f"    {xn} = v",
-            "    bad = bad | (not (abs(v) <= xmax))",
+            f"    {a} = 0.0",
+            "    vbig = max(vbig, f64_bits(v) & ABS_BITS)",
             "else:",
-            f"    {a} = {a} * keep + k * w",
+            f"    {a} = {a} + k * w",
             f"    {xn} = {x} + c * k"]
 
 
@@ -116,9 +121,10 @@ def _emit_estimate(n, cc, signal):
             "        v = (hi if v > hi else (lo if v < lo else v)) if proj else v",
             f"    {x} = v",
             f"    {xn} = v",
-            "    bad = bad | (not (abs(v) <= xmax))",
+            f"    {a} = 0.0",
+            "    vbig = max(vbig, f64_bits(v) & ABS_BITS)",
             "else:",
-            f"    {a} = {a} * keep + rate * w",
+            f"    {a} = {a} + rate * w",
             f"    {xn} = {x} + c * rate"]
 
 
@@ -131,9 +137,8 @@ def _head(law, n):
          "    nb.literally(grav_on)",
          "    nb.literally(fric_on)",
          "    nb.literally(final)",
-         "    # ACC = k (first stage) or ACC + 2 k, as products (exact: 0 * a + k, 1 * a + 2 * k) so that",
-         "    # the lane loop carries no branch",
-         "    keep = 0.0 if first else 1.0",
+         "    # ACC = k1 + 2 k2 + 2 k3 as ACC + w k (w = 1 first, 2 after; exact): the final update resets",
+         "    # ACC to zero (and the block starts at zero), so the lane loop carries no branch",
          "    w = 1.0 if first else 2.0",
          "    for l in range(LN):"]
     return L
@@ -146,13 +151,18 @@ def _body_common(law, n):
         B += [f"q{i} = B[(BT + {i}) * LN + l]", f"qd{i} = B[(BT + {n + i}) * LN + l]"]
     B += [f"q = {_pad(n, 'q{i}')}", f"qd = {_pad(n, 'qd{i}')}",
           f"cp, sp, cph, big = _trig({n}, grav_on, q)"]
-    tq = ["ceps = B[(BI + R_CEPS) * LN + l]"] + [f"tq{i} = tanh_branchless(qd{i} / ceps)" for i in range(n)]
+    # tanh(qd / eps) as tanh_of_half(qd * (2 / eps)): one division for the n arguments (qd * (2 / eps)
+    # is 2 (qd * (1 / eps)) exactly, within an ulp of 2 qd / eps), and tanh_branchless's doubling done once
+    tq = ["iceps2 = 2.0 / B[(BI + R_CEPS) * LN + l]"] + [f"tq{i} = tanh_of_half(qd{i} * iceps2)" for i in range(n)]
     if law == "sadegh":
         B += tq
     else:
         B += [f"tq{i} = 0.0" for i in range(n)] + ["if fric_on:"] + ["    " + t for t in tq]
     B += [f"tq = {_pad(n, 'tq{i}')}",
-          f"pid = B[(BI + R_G + {7 * n + 3}) * LN + l] > 0.5"]
+          "# the outer law: PID on the error, or I-PD (eq. 5.13), which is the PID law with r = rd = 0",
+          "# in its terms (exact but for the sign of a zero: kp (0 - q) + ki xi + kd (0 - qd) = ki xi - kp q",
+          "# - kd qd), so r and rd enter scaled by pidf = 1 or 0 (a finite reference)",
+          f"pidf = 1.0 if B[(BI + R_G + {7 * n + 3}) * LN + l] > 0.5 else 0.0"]
     for i in range(n):
         B += [f"# joint {i}: outer laws of plant and model (PID or I-PD), model following",
               f"r{i} = B[(BI + R_R + {i}) * LN + l]",
@@ -164,18 +174,17 @@ def _body_common(law, n):
               f"xim = B[(BT + {3 * n + i}) * LN + l]",
               f"qm = B[(BT + {4 * n + i}) * LN + l]",
               f"qdm{i} = B[(BT + {5 * n + i}) * LN + l]",
-              f"u_pid = kp * (r{i} - q{i}) + ki * xi + kd * (rd - qd{i})",
-              f"u_ipd = ki * xi - kp * q{i} - kd * qd{i}",
-              f"u{i} = u_pid if pid else u_ipd",
-              f"u_pid = kp * (r{i} - qm) + ki * xim + kd * (rd - qdm{i})",
-              f"u_ipd = ki * xim - kp * qm - kd * qdm{i}",
-              "um = u_pid if pid else u_ipd",
-              f"e{i} = q{i} - qm",
-              f"ed = qd{i} - qdm{i}",
-              f"y{i} = -(ed + B[(BI + R_G + {5 * n + i}) * LN + l] * e{i})",
-              f"t{i} = -B[(BI + R_G + {3 * n + i}) * LN + l] * e{i} - B[(BI + R_G + {4 * n + i}) * LN + l] * ed"]
+              f"ru = r{i} * pidf",
+              "rdu = rd * pidf",
+              f"u{i} = kp * (ru - q{i}) + ki * xi + kd * (rdu - qd{i})",
+              f"um = kp * (ru - qm) + ki * xim + kd * (rdu - qdm{i})",
+              "# the tracking error negated (en = -e exactly): y = -(ed + lam e), t = -F_p e - F_v ed",
+              f"en{i} = qm - q{i}",
+              f"edn = qdm{i} - qd{i}",
+              f"y{i} = edn + B[(BI + R_G + {5 * n + i}) * LN + l] * en{i}",
+              f"t{i} = B[(BI + R_G + {3 * n + i}) * LN + l] * en{i} + B[(BI + R_G + {4 * n + i}) * LN + l] * edn"]
         B += _emit_state(4 * n + i, f"qdm{i}") + _emit_state(5 * n + i, "um") + _emit_state(3 * n + i, f"r{i} - qm")
-    B += ["enorm = " + " + ".join(f"e{i} * e{i}" for i in range(n)),
+    B += ["enorm = " + " + ".join(f"en{i} * en{i}" for i in range(n)),
           "frozen = False",
           "sig = 0.0",
           "proj = False",
@@ -221,18 +230,26 @@ def _body_sadegh(n):
     for a, b in (("aa", "u"), ("Y", "y")) + ((("ph", "qd"), ("va", "qdm")) if n > 1 else ()):
         B.append(f"{a}0 = {b}0")
         B += [f"{a}{i} = {a}{i - 1} + {b}{i}" for i in range(1, n)]
-    B += [f"s{i} = 0.0" for i in range(n)]
+    # the sums s_j start at their first term (not 0.0 + term: one addition fewer, the same value but
+    # for the sign of a zero)
+    seen = set()
+
+    def add(j, term):
+        op = "+=" if j in seen else "="
+        seen.add(j)
+        return f"s{j} {op} {term}"
+
     cc = 0
     for j, k in _pairs(n):
         B += [f"# inertia column ({j}, {k})", f"th = B[(BT + {o + cc}) * LN + l]"]
         if j == k:
-            B += [f"s{j} += aa{j} * th"]
+            B += [add(j, f"aa{j} * th")]
             sig = f"aa{j} * Y{j}"
         else:
             p = j + k - 1
             B += [f"wj = cp[{p}] * aa{k} + sp[{p}] * ph{k} * va{k}",
                   f"wk = cp[{p}] * aa{j} - sp[{p}] * ph{j} * va{j}",
-                  f"s{j} += wj * th", f"s{k} += wk * th"]
+                  add(j, "wj * th"), add(k, "wk * th")]
             sig = f"wj * Y{j} + wk * Y{k}"
         B += _emit_estimate(n, cc, sig)
         cc += 1
@@ -241,10 +258,9 @@ def _body_sadegh(n):
         B += [f"# gravity column {j}", f"wg = grav * cph[{j}]", f"th = B[(BT + {o + na + j}) * LN + l]",
               f"s{j} += wg * th"]
         B += _emit_estimate(n, na + j, f"wg * Y{j}")
-    B.append("acc = 0.0")
     for j in range(n - 1, -1, -1):
         B += [f"# joint {j}: T^T of the absolute sums, viscous and Coulomb columns",
-              f"acc += s{j}",
+              f"acc = s{j}" if j == n - 1 else f"acc += s{j}",
               f"thv = B[(BT + {o + na + n + j}) * LN + l]",
               f"thc = B[(BT + {o + na + 2 * n + j}) * LN + l]",
               f"t{j} += acc + qd{j} * thv + tq{j} * thc",
@@ -271,17 +287,22 @@ def _body_finish(n):
           f"acc = _plant({n}, grav_on, fric_on, th, B[(BI + R_GRAV) * LN + l], cp, sp, cph, qd, tq, ta)"]
     for i in range(n):
         B += _emit_state(i, f"qd{i}") + _emit_state(n + i, f"acc[{i}]")
-    ok = " & ".join(f"(abs(ta{i}) <= xmax)" for i in range(n))
+    vt = ["vt = f64_bits(ta0) & ABS_BITS"] + [f"vt = max(vt, f64_bits(ta{i}) & ABS_BITS)" for i in range(1, n)]
     B += ["# a torque (at every stage) or an updated state out of bounds or not finite, or an angle out",
           "# of the reduction's range: the lane leaves the lanes",
-          f"ok = {ok}",
+          "# (the largest magnitude of the torques and, with final, the updated states, ordered by its bits:",
+          "# as integers they order |v| as the doubles do, NaN above inf; against xmax's (> 0) that is",
+          "# exactly not (|v| <= xmax) for some v, an operation fewer per value than that compare)",
+          *vt,
+          "if final:",
+          "    vt = max(vt, vbig)",
           "flag = B[(BO + O_STICKY) * LN + l]",
-          "B[(BO + O_STICKY) * LN + l] = flag if ok & (not big) & (not bad) else 1.0"]
+          "B[(BO + O_STICKY) * LN + l] = flag if (vt <= f64_bits(xmax)) & (not big) else 1.0"]
     return B
 
 
 def stage(law, n):
-    B = ["bad = False"] + _body_common(law, n)
+    B = ["vbig = 0"] + _body_common(law, n)
     B += _body_horowitz(n) if law == "horowitz" else _body_sadegh(n)
     B += _body_finish(n)
     return "\n".join(_head(law, n) + [I8 + b if b else "" for b in B])

@@ -278,3 +278,84 @@ def test_a_block_whose_every_lane_diverges_stops_and_each_is_reported_like_the_g
         assert {k: v for k, v in f.items() if k != "value"} == {k: v for k, v in g.items() if k != "value"}
     for b in range(KL.LN, len(scen)):
         _close(lanes.q[b], gen.q[b], f"scenario {b} q")
+
+
+def test_the_generated_bound_check_by_bits_is_the_compare():
+    # the generated final update flags a lane when max(bits(v) & ABS_BITS) > bits(xmax): exactly
+    # `not (|v| <= xmax)` for some v, for every value a state can take (signed zeros, subnormals,
+    # the bound itself, its neighbours, inf, NaN of either sign)
+    import numba as nb
+
+    from robomech.core.fastmath import ABS_BITS, f64_bits
+
+    @nb.njit
+    def by_bits(vs, xmax):
+        vbig = 0
+        for v in vs:
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
+        return vbig > f64_bits(xmax)
+
+    rng = np.random.default_rng(3)
+    for xmax in (1e9, 1.0, 5e-324, 1.7976931348623157e308, np.inf):
+        special = np.array([0.0, -0.0, 5e-324, -5e-324, xmax, -xmax, np.nextafter(xmax, np.inf),
+                            -np.nextafter(xmax, 0.0), np.inf, -np.inf, np.nan, -np.nan])
+        for _ in range(300):
+            vs = np.concatenate([rng.choice(special, 2), xmax * rng.uniform(-1.5, 1.5, 3)])
+            want = bool(np.any(~(np.abs(vs) <= xmax)))
+            assert by_bits(vs, xmax) == want, (vs, xmax)
+
+
+_FLOPS = ("fadd", "fsub", "fmul", "fneg")
+
+
+def _ir_op_counts(fn):
+    """Lane operations per lane of one call of a compiled stage, from its optimised LLVM IR: the
+    vector instructions of its function weighted by their width, divided by the lanes a vector
+    iteration advances (scalar instructions, the loop's own bookkeeping, are left out); loads,
+    stores, address arithmetic and bit casts are not operations."""
+    import collections
+
+    (ir,) = fn.inspect_llvm().values()
+    name = re.compile(r"@([\w.$]+)\(")
+    body = next(f for f in ir.split("\ndefine ")[1:] if name.search(f).group(1).startswith("_ZN8robomech"))
+    body = body[:body.index("\n}\n")]
+    step = int(re.search(r"%index\.next = add (?:nuw )?(?:nsw )?i64 %index, (\d+)", body).group(1))
+    c = collections.Counter()
+    ops = ("fadd|fsub|fmul|fneg|fdiv|fcmp|select|and|or|xor|icmp|shl|lshr|ashr|add|sub|mul|fptosi|sitofp|"
+           "zext|sext|trunc|call")
+    for line in body.splitlines():
+        m = re.search(rf"= (?:tail )?({ops}) [^<]*<(\d+) x \w+>", line)
+        if not m:
+            continue
+        op = m.group(1)
+        if op == "call":
+            op = re.search(r"@llvm\.(\w+)\.", line).group(1)   # an intrinsic (any other call fails here)
+        c[op] += int(m.group(2))
+    return {k: v / step for k, v in c.items()}
+
+
+@pytest.mark.slow  # fresh compiles of two stages of each law for their IR (a few minutes cold)
+@pytest.mark.parametrize("law, count", [("horowitz_3", "MRAC_LANE_STEP"), ("sadegh_3", "HYBRID_LANE_STEP")])
+def test_the_documented_adaptive_lane_counts_are_the_compiled_stages(law, count):
+    # floor.MRAC_LANE_STEP / HYBRID_LANE_STEP: three stages and the final update of the bench's variant
+    # (no robustness terms, gravity or Coulomb friction in the plant), counted in the optimised IR;
+    # a change to the generated stages that moves the count fails here until the constant follows
+    import numba as nb
+
+    from robomech.benchmarks import floor as F
+    from robomech.control.sim import _lanes_mrac as LM
+    from robomech.control.sim._lanes_common import LN, N_B
+
+    got = {"flops": 0.0, "div": 0.0, "logic": 0.0}
+    for final, times in ((False, 3), (True, 1)):
+        fresh = nb.njit(error_model="numpy", fastmath={"contract"})(getattr(LM, law).py_func)
+        fresh(False, False, False, final, np.zeros(N_B * LN), True, 0.0, 1e-3)
+        c = _ir_op_counts(fresh)
+        assert "fma" not in c and "fmuladd" not in c     # contraction happens later, in instruction selection
+        got["flops"] += times * sum(c.get(k, 0) for k in _FLOPS)
+        got["div"] += times * c.get("fdiv", 0)
+        got["logic"] += times * sum(v for k, v in c.items() if k not in _FLOPS + ("fdiv", "sqrt"))
+    doc = getattr(F, count)
+    assert got["div"] == doc.div
+    assert abs(got["flops"] - doc.flops) <= 0.02 * doc.flops, got
+    assert abs(got["logic"] - doc.logic) <= 0.05 * doc.logic, got

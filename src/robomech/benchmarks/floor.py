@@ -185,8 +185,11 @@ GCI_POSE = OpCount("pose", flops=404, div=5, sqrt=7, logic=92)
 #: instruction is one operation per lane. PID: issue 23 had counted about 920 flops, 4 divisions
 #: and 300 selects/logic in the compiled loop.
 PID_LANE_STEP = OpCount("scenario-step", flops=971, div=4, sqrt=0, logic=290)
-#: Horowitz's MRAC (24 estimate entries, the model-following states)
-MRAC_LANE_STEP = OpCount("scenario-step", flops=2300, div=4, sqrt=0, logic=374)
+#: Horowitz's MRAC (24 estimate entries, the model-following states). Issue 23 had 2300 / 4 / 374
+#: before the generated stages' operation cuts (docs/control.md, "Against the machine's floor");
+#: ``tests/control/test_lane_kernels.py`` recounts both adaptive laws (slow suite).
+MRAC_LANE_STEP = OpCount("scenario-step", flops=2102, div=4, sqrt=0, logic=304)
 #: Sadegh's MRAC with the PID outer law (the hybrid; 15 entries, three tanh for the Coulomb columns,
-#: each with two divisions, always computed: the regressor has them)
-HYBRID_LANE_STEP = OpCount("scenario-step", flops=2642, div=28, sqrt=0, logic=659)
+#: always computed: the regressor has them; one division each and one for their arguments). Was
+#: 2642 / 28 / 659.
+HYBRID_LANE_STEP = OpCount("scenario-step", flops=2351, div=20, sqrt=0, logic=358)

@@ -12,6 +12,9 @@ import math
 
 import numba as nb
 import numpy as np
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
 # fdlibm's split of pi/2 (Cody-Waite reduction) and its sin/cos kernel polynomials on [-pi/4, pi/4]
 _PIO2_1 = 1.57079632673412561417e+00
@@ -70,51 +73,88 @@ def sincos_branchless(x):
 _LN2_HI = 6.93147180369123816490e-01
 _LN2_LO = 1.90821492927058770002e-10
 _INV_LN2 = 1.44269504088896338700e+00
-# tanh(a) rounds to 1.0 for a >= 19.07; clamping there keeps 2^k in range
-_TANH_ONE = 20.0
+# tanh(a) rounds to 1.0 for a >= 19.07; clamping 2 a at 40 keeps 2^k in range
+_TANH_TWO = 40.0
+# expm1(r) = r + r^2 P(r) on |r| <= ln2 / 2: P of degree 10 fitted to (expm1(r) - r) / r^2 by Chebyshev
+# interpolation in 40-digit arithmetic (mpmath.chebyfit on ln2 / 2 * [-1.0001, 1.0001]), coefficients
+# rounded to double: relative error of expm1 below 1e-18 (0.008 ulp) in exact arithmetic, two terms
+# fewer than the Taylor series to r^14 / 14! it replaced (the same accuracy)
+_E0, _E1, _E2 = 0.5, 0.1666666666666667, 0.04166666666666667
+_E3, _E4, _E5 = 0.008333333333326136, 0.0013888888888883748, 0.00019841269874820627
+_E6, _E7, _E8 = 2.4801587325547743e-05, 2.7557255400206422e-06, 2.75572736431103e-07
+_E9, _E10 = 2.5105217004720745e-08, 2.0914686968086876e-09
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def _expm1_reduced(r):
-    # Taylor series of expm1 on |r| <= ln2 / 2 to r^14 / 14! (truncation < 2e-17 relative), Horner form
-    p = 1.0 / 87178291200.0
-    p = 1.0 / 6227020800.0 + r * p
-    p = 1.0 / 479001600.0 + r * p
-    p = 1.0 / 39916800.0 + r * p
-    p = 1.0 / 3628800.0 + r * p
-    p = 1.0 / 362880.0 + r * p
-    p = 1.0 / 40320.0 + r * p
-    p = 1.0 / 5040.0 + r * p
-    p = 1.0 / 720.0 + r * p
-    p = 1.0 / 120.0 + r * p
-    p = 1.0 / 24.0 + r * p
-    p = 1.0 / 6.0 + r * p
-    p = 0.5 + r * p
+    # expm1 on |r| <= ln2 / 2 (see _E0 .. _E10), Horner form
+    p = _E9 + r * _E10
+    p = _E8 + r * p
+    p = _E7 + r * p
+    p = _E6 + r * p
+    p = _E5 + r * p
+    p = _E4 + r * p
+    p = _E3 + r * p
+    p = _E2 + r * p
+    p = _E1 + r * p
+    p = _E0 + r * p
     return r + r * (r * p)
+
+
+@intrinsic
+def f64_bits(typingctx, x):
+    """The bits of a float64 as an int64 (an LLVM bitcast: no operation, vectorisable)."""
+    if not isinstance(x, types.Float):
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def f64_from_bits(typingctx, b):
+    """The float64 whose bits are the int64 ``b`` (an LLVM bitcast)."""
+    if not isinstance(b, types.Integer):
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return types.float64(types.int64), codegen
+
+
+#: the bits of a float64 but its sign: ``f64_bits(v) & ABS_BITS`` orders |v| as an integer (NaN above inf)
+ABS_BITS = 0x7FFFFFFFFFFFFFFF
+# 1.5 * 2^52: adding it rounds |t| < 2^51 to the nearest integer k, which then is the low bits of the sum
+_ROUND = 6755399441055744.0
+_ROUND_BITS = 0x4338000000000000
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def tanh_of_half(y):
+    """``tanh(y / 2)``: :func:`tanh_branchless` without its doubling, for a caller that has ``2 x``
+    at no cost (a scale factor it can double once: ``qd * (2 / eps)`` is ``2 (qd * (1 / eps))`` exactly)."""
+    a = abs(y)
+    a = _TANH_TWO if a > _TANH_TWO else a
+    t = a * _INV_LN2 + _ROUND
+    k = t - _ROUND
+    r = (a - k * _LN2_HI) - k * _LN2_LO
+    em = _expm1_reduced(r)
+    p2 = f64_from_bits((f64_bits(t) + (1023 - _ROUND_BITS)) << 52)
+    e = p2 * em + (p2 - 1.0)
+    return math.copysign(e / (e + 2.0), y)
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def tanh_branchless(x):
-    """``tanh x`` from arithmetic and selects only (vectorisable), within a few ulp of libm.
+    """``tanh x`` from arithmetic and selects only (vectorisable), within 3 ulp of libm (the tests).
 
     ``tanh a = e / (e + 2)`` with ``e = expm1(2 a)``, ``a = |x|`` clamped at 20 (where tanh is 1.0 in
-    double precision); ``expm1(y) = 2^k expm1(r) + (2^k - 1)`` after ``y = k ln 2 + r``, with ``2^k``
-    built from exact power-of-two factors (no bit casts, no libm). NaN stays NaN.
+    double precision); ``expm1(y) = 2^k expm1(r) + (2^k - 1)`` after ``y = k ln 2 + r``, ``0 <= k <= 58``
+    the nearest integer to ``y / ln 2`` (rounded by adding 1.5 * 2^52, which leaves ``k`` in the low
+    bits of the sum), ``2^k`` put together from its exponent bits, and the sign of ``x`` copied onto
+    the result (``tanh(-0.0) = -0.0`` as libm). NaN stays NaN. One division, no libm call.
     """
-    a = abs(x)
-    a = _TANH_ONE if a > _TANH_ONE else a
-    y = 2.0 * a
-    k = math.floor(y * _INV_LN2 + 0.5)
-    r = (y - k * _LN2_HI) - k * _LN2_LO
-    em = _expm1_reduced(r)
-    q = np.int64(k)
-    p2 = 1.0
-    p2 = p2 * 2.0 if (q & 1) != 0 else p2
-    p2 = p2 * 4.0 if (q & 2) != 0 else p2
-    p2 = p2 * 16.0 if (q & 4) != 0 else p2
-    p2 = p2 * 256.0 if (q & 8) != 0 else p2
-    p2 = p2 * 65536.0 if (q & 16) != 0 else p2
-    p2 = p2 * 4294967296.0 if (q & 32) != 0 else p2
-    e = p2 * em + (p2 - 1.0)
-    t = e / (e + 2.0)
-    return -t if x < 0.0 else t
+    return tanh_of_half(2.0 * x)

@@ -21,7 +21,7 @@ import numba as nb
 
 from robomech.control.sim._lanes_common import (BA, BI, BO, BT, BX, LN, O_STICKY, O_TAU, R_CEPS, R_G, R_GRAV, R_R,
                                                 R_RD, R_TH, R_XMAX, _plant, _trig)
-from robomech.core.fastmath import tanh_branchless
+from robomech.core.fastmath import ABS_BITS, f64_bits, tanh_of_half
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -31,12 +31,11 @@ def horowitz_1(robust, grav_on, fric_on, final, B, first, c, dt6):
     nb.literally(grav_on)
     nb.literally(fric_on)
     nb.literally(final)
-    # ACC = k (first stage) or ACC + 2 k, as products (exact: 0 * a + k, 1 * a + 2 * k) so that
-    # the lane loop carries no branch
-    keep = 0.0 if first else 1.0
+    # ACC = k1 + 2 k2 + 2 k3 as ACC + w k (w = 1 first, 2 after; exact): the final update resets
+    # ACC to zero (and the block starts at zero), so the lane loop carries no branch
     w = 1.0 if first else 2.0
     for l in range(LN):
-        bad = False
+        vbig = 0
         xmax = B[(BI + R_XMAX) * LN + l]
         q0 = B[(BT + 0) * LN + l]
         qd0 = B[(BT + 1) * LN + l]
@@ -45,10 +44,13 @@ def horowitz_1(robust, grav_on, fric_on, final, B, first, c, dt6):
         cp, sp, cph, big = _trig(1, grav_on, q)
         tq0 = 0.0
         if fric_on:
-            ceps = B[(BI + R_CEPS) * LN + l]
-            tq0 = tanh_branchless(qd0 / ceps)
+            iceps2 = 2.0 / B[(BI + R_CEPS) * LN + l]
+            tq0 = tanh_of_half(qd0 * iceps2)
         tq = (tq0, 0.0, 0.0)
-        pid = B[(BI + R_G + 10) * LN + l] > 0.5
+        # the outer law: PID on the error, or I-PD (eq. 5.13), which is the PID law with r = rd = 0
+        # in its terms (exact but for the sign of a zero: kp (0 - q) + ki xi + kd (0 - qd) = ki xi - kp q
+        # - kd qd), so r and rd enter scaled by pidf = 1 or 0 (a finite reference)
+        pidf = 1.0 if B[(BI + R_G + 10) * LN + l] > 0.5 else 0.0
         # joint 0: outer laws of plant and model (PID or I-PD), model following
         r0 = B[(BI + R_R + 0) * LN + l]
         rd = B[(BI + R_RD + 0) * LN + l]
@@ -59,25 +61,25 @@ def horowitz_1(robust, grav_on, fric_on, final, B, first, c, dt6):
         xim = B[(BT + 3) * LN + l]
         qm = B[(BT + 4) * LN + l]
         qdm0 = B[(BT + 5) * LN + l]
-        u_pid = kp * (r0 - q0) + ki * xi + kd * (rd - qd0)
-        u_ipd = ki * xi - kp * q0 - kd * qd0
-        u0 = u_pid if pid else u_ipd
-        u_pid = kp * (r0 - qm) + ki * xim + kd * (rd - qdm0)
-        u_ipd = ki * xim - kp * qm - kd * qdm0
-        um = u_pid if pid else u_ipd
-        e0 = q0 - qm
-        ed = qd0 - qdm0
-        y0 = -(ed + B[(BI + R_G + 5) * LN + l] * e0)
-        t0 = -B[(BI + R_G + 3) * LN + l] * e0 - B[(BI + R_G + 4) * LN + l] * ed
+        ru = r0 * pidf
+        rdu = rd * pidf
+        u0 = kp * (ru - q0) + ki * xi + kd * (rdu - qd0)
+        um = kp * (ru - qm) + ki * xim + kd * (rdu - qdm0)
+        # the tracking error negated (en = -e exactly): y = -(ed + lam e), t = -F_p e - F_v ed
+        en0 = qm - q0
+        edn = qdm0 - qd0
+        y0 = edn + B[(BI + R_G + 5) * LN + l] * en0
+        t0 = B[(BI + R_G + 3) * LN + l] * en0 + B[(BI + R_G + 4) * LN + l] * edn
         # state 4
         k = qdm0
         if final:
             v = B[(BX + 4) * LN + l] + dt6 * (B[(BA + 4) * LN + l] + k)
             B[(BX + 4) * LN + l] = v
             B[(BT + 4) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 4) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 4) * LN + l] = B[(BA + 4) * LN + l] * keep + k * w
+            B[(BA + 4) * LN + l] = B[(BA + 4) * LN + l] + k * w
             B[(BT + 4) * LN + l] = B[(BX + 4) * LN + l] + c * k
         # state 5
         k = um
@@ -85,9 +87,10 @@ def horowitz_1(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 5) * LN + l] + dt6 * (B[(BA + 5) * LN + l] + k)
             B[(BX + 5) * LN + l] = v
             B[(BT + 5) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 5) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 5) * LN + l] = B[(BA + 5) * LN + l] * keep + k * w
+            B[(BA + 5) * LN + l] = B[(BA + 5) * LN + l] + k * w
             B[(BT + 5) * LN + l] = B[(BX + 5) * LN + l] + c * k
         # state 3
         k = r0 - qm
@@ -95,11 +98,12 @@ def horowitz_1(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 3) * LN + l] + dt6 * (B[(BA + 3) * LN + l] + k)
             B[(BX + 3) * LN + l] = v
             B[(BT + 3) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 3) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 3) * LN + l] = B[(BA + 3) * LN + l] * keep + k * w
+            B[(BA + 3) * LN + l] = B[(BA + 3) * LN + l] + k * w
             B[(BT + 3) * LN + l] = B[(BX + 3) * LN + l] + c * k
-        enorm = e0 * e0
+        enorm = en0 * en0
         frozen = False
         sig = 0.0
         proj = False
@@ -127,9 +131,10 @@ def horowitz_1(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 6) * LN + l] = v
             B[(BT + 6) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 6) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 6) * LN + l] = B[(BA + 6) * LN + l] * keep + rate * w
+            B[(BA + 6) * LN + l] = B[(BA + 6) * LN + l] + rate * w
             B[(BT + 6) * LN + l] = B[(BX + 6) * LN + l] + c * rate
         # Nhat[0, (0, 0)]
         qq = qd0 * qd0
@@ -148,9 +153,10 @@ def horowitz_1(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 7) * LN + l] = v
             B[(BT + 7) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 7) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 7) * LN + l] = B[(BA + 7) * LN + l] * keep + rate * w
+            B[(BA + 7) * LN + l] = B[(BA + 7) * LN + l] + rate * w
             B[(BT + 7) * LN + l] = B[(BX + 7) * LN + l] + c * rate
         # joint 0: actuator limit, integrator
         tmax = B[(BI + R_G + 6) * LN + l]
@@ -162,9 +168,10 @@ def horowitz_1(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 2) * LN + l] + dt6 * (B[(BA + 2) * LN + l] + k)
             B[(BX + 2) * LN + l] = v
             B[(BT + 2) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 2) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 2) * LN + l] = B[(BA + 2) * LN + l] * keep + k * w
+            B[(BA + 2) * LN + l] = B[(BA + 2) * LN + l] + k * w
             B[(BT + 2) * LN + l] = B[(BX + 2) * LN + l] + c * k
         # the plant at the true pose: M qdd = tau - h (th: the 15 parameter rows of _lanes_common._theta)
         th = (B[(BI + R_TH + 0) * LN + l], B[(BI + R_TH + 1) * LN + l], B[(BI + R_TH + 2) * LN + l],
@@ -180,9 +187,10 @@ def horowitz_1(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 0) * LN + l] + dt6 * (B[(BA + 0) * LN + l] + k)
             B[(BX + 0) * LN + l] = v
             B[(BT + 0) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 0) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 0) * LN + l] = B[(BA + 0) * LN + l] * keep + k * w
+            B[(BA + 0) * LN + l] = B[(BA + 0) * LN + l] + k * w
             B[(BT + 0) * LN + l] = B[(BX + 0) * LN + l] + c * k
         # state 1
         k = acc[0]
@@ -190,15 +198,21 @@ def horowitz_1(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 1) * LN + l] + dt6 * (B[(BA + 1) * LN + l] + k)
             B[(BX + 1) * LN + l] = v
             B[(BT + 1) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 1) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 1) * LN + l] = B[(BA + 1) * LN + l] * keep + k * w
+            B[(BA + 1) * LN + l] = B[(BA + 1) * LN + l] + k * w
             B[(BT + 1) * LN + l] = B[(BX + 1) * LN + l] + c * k
         # a torque (at every stage) or an updated state out of bounds or not finite, or an angle out
         # of the reduction's range: the lane leaves the lanes
-        ok = (abs(ta0) <= xmax)
+        # (the largest magnitude of the torques and, with final, the updated states, ordered by its bits:
+        # as integers they order |v| as the doubles do, NaN above inf; against xmax's (> 0) that is
+        # exactly not (|v| <= xmax) for some v, an operation fewer per value than that compare)
+        vt = f64_bits(ta0) & ABS_BITS
+        if final:
+            vt = max(vt, vbig)
         flag = B[(BO + O_STICKY) * LN + l]
-        B[(BO + O_STICKY) * LN + l] = flag if ok & (not big) & (not bad) else 1.0
+        B[(BO + O_STICKY) * LN + l] = flag if (vt <= f64_bits(xmax)) & (not big) else 1.0
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -208,12 +222,11 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
     nb.literally(grav_on)
     nb.literally(fric_on)
     nb.literally(final)
-    # ACC = k (first stage) or ACC + 2 k, as products (exact: 0 * a + k, 1 * a + 2 * k) so that
-    # the lane loop carries no branch
-    keep = 0.0 if first else 1.0
+    # ACC = k1 + 2 k2 + 2 k3 as ACC + w k (w = 1 first, 2 after; exact): the final update resets
+    # ACC to zero (and the block starts at zero), so the lane loop carries no branch
     w = 1.0 if first else 2.0
     for l in range(LN):
-        bad = False
+        vbig = 0
         xmax = B[(BI + R_XMAX) * LN + l]
         q0 = B[(BT + 0) * LN + l]
         qd0 = B[(BT + 2) * LN + l]
@@ -225,11 +238,14 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
         tq0 = 0.0
         tq1 = 0.0
         if fric_on:
-            ceps = B[(BI + R_CEPS) * LN + l]
-            tq0 = tanh_branchless(qd0 / ceps)
-            tq1 = tanh_branchless(qd1 / ceps)
+            iceps2 = 2.0 / B[(BI + R_CEPS) * LN + l]
+            tq0 = tanh_of_half(qd0 * iceps2)
+            tq1 = tanh_of_half(qd1 * iceps2)
         tq = (tq0, tq1, 0.0)
-        pid = B[(BI + R_G + 17) * LN + l] > 0.5
+        # the outer law: PID on the error, or I-PD (eq. 5.13), which is the PID law with r = rd = 0
+        # in its terms (exact but for the sign of a zero: kp (0 - q) + ki xi + kd (0 - qd) = ki xi - kp q
+        # - kd qd), so r and rd enter scaled by pidf = 1 or 0 (a finite reference)
+        pidf = 1.0 if B[(BI + R_G + 17) * LN + l] > 0.5 else 0.0
         # joint 0: outer laws of plant and model (PID or I-PD), model following
         r0 = B[(BI + R_R + 0) * LN + l]
         rd = B[(BI + R_RD + 0) * LN + l]
@@ -240,25 +256,25 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
         xim = B[(BT + 6) * LN + l]
         qm = B[(BT + 8) * LN + l]
         qdm0 = B[(BT + 10) * LN + l]
-        u_pid = kp * (r0 - q0) + ki * xi + kd * (rd - qd0)
-        u_ipd = ki * xi - kp * q0 - kd * qd0
-        u0 = u_pid if pid else u_ipd
-        u_pid = kp * (r0 - qm) + ki * xim + kd * (rd - qdm0)
-        u_ipd = ki * xim - kp * qm - kd * qdm0
-        um = u_pid if pid else u_ipd
-        e0 = q0 - qm
-        ed = qd0 - qdm0
-        y0 = -(ed + B[(BI + R_G + 10) * LN + l] * e0)
-        t0 = -B[(BI + R_G + 6) * LN + l] * e0 - B[(BI + R_G + 8) * LN + l] * ed
+        ru = r0 * pidf
+        rdu = rd * pidf
+        u0 = kp * (ru - q0) + ki * xi + kd * (rdu - qd0)
+        um = kp * (ru - qm) + ki * xim + kd * (rdu - qdm0)
+        # the tracking error negated (en = -e exactly): y = -(ed + lam e), t = -F_p e - F_v ed
+        en0 = qm - q0
+        edn = qdm0 - qd0
+        y0 = edn + B[(BI + R_G + 10) * LN + l] * en0
+        t0 = B[(BI + R_G + 6) * LN + l] * en0 + B[(BI + R_G + 8) * LN + l] * edn
         # state 8
         k = qdm0
         if final:
             v = B[(BX + 8) * LN + l] + dt6 * (B[(BA + 8) * LN + l] + k)
             B[(BX + 8) * LN + l] = v
             B[(BT + 8) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 8) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 8) * LN + l] = B[(BA + 8) * LN + l] * keep + k * w
+            B[(BA + 8) * LN + l] = B[(BA + 8) * LN + l] + k * w
             B[(BT + 8) * LN + l] = B[(BX + 8) * LN + l] + c * k
         # state 10
         k = um
@@ -266,9 +282,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 10) * LN + l] + dt6 * (B[(BA + 10) * LN + l] + k)
             B[(BX + 10) * LN + l] = v
             B[(BT + 10) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 10) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 10) * LN + l] = B[(BA + 10) * LN + l] * keep + k * w
+            B[(BA + 10) * LN + l] = B[(BA + 10) * LN + l] + k * w
             B[(BT + 10) * LN + l] = B[(BX + 10) * LN + l] + c * k
         # state 6
         k = r0 - qm
@@ -276,9 +293,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 6) * LN + l] + dt6 * (B[(BA + 6) * LN + l] + k)
             B[(BX + 6) * LN + l] = v
             B[(BT + 6) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 6) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 6) * LN + l] = B[(BA + 6) * LN + l] * keep + k * w
+            B[(BA + 6) * LN + l] = B[(BA + 6) * LN + l] + k * w
             B[(BT + 6) * LN + l] = B[(BX + 6) * LN + l] + c * k
         # joint 1: outer laws of plant and model (PID or I-PD), model following
         r1 = B[(BI + R_R + 1) * LN + l]
@@ -290,25 +308,25 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
         xim = B[(BT + 7) * LN + l]
         qm = B[(BT + 9) * LN + l]
         qdm1 = B[(BT + 11) * LN + l]
-        u_pid = kp * (r1 - q1) + ki * xi + kd * (rd - qd1)
-        u_ipd = ki * xi - kp * q1 - kd * qd1
-        u1 = u_pid if pid else u_ipd
-        u_pid = kp * (r1 - qm) + ki * xim + kd * (rd - qdm1)
-        u_ipd = ki * xim - kp * qm - kd * qdm1
-        um = u_pid if pid else u_ipd
-        e1 = q1 - qm
-        ed = qd1 - qdm1
-        y1 = -(ed + B[(BI + R_G + 11) * LN + l] * e1)
-        t1 = -B[(BI + R_G + 7) * LN + l] * e1 - B[(BI + R_G + 9) * LN + l] * ed
+        ru = r1 * pidf
+        rdu = rd * pidf
+        u1 = kp * (ru - q1) + ki * xi + kd * (rdu - qd1)
+        um = kp * (ru - qm) + ki * xim + kd * (rdu - qdm1)
+        # the tracking error negated (en = -e exactly): y = -(ed + lam e), t = -F_p e - F_v ed
+        en1 = qm - q1
+        edn = qdm1 - qd1
+        y1 = edn + B[(BI + R_G + 11) * LN + l] * en1
+        t1 = B[(BI + R_G + 7) * LN + l] * en1 + B[(BI + R_G + 9) * LN + l] * edn
         # state 9
         k = qdm1
         if final:
             v = B[(BX + 9) * LN + l] + dt6 * (B[(BA + 9) * LN + l] + k)
             B[(BX + 9) * LN + l] = v
             B[(BT + 9) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 9) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 9) * LN + l] = B[(BA + 9) * LN + l] * keep + k * w
+            B[(BA + 9) * LN + l] = B[(BA + 9) * LN + l] + k * w
             B[(BT + 9) * LN + l] = B[(BX + 9) * LN + l] + c * k
         # state 11
         k = um
@@ -316,9 +334,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 11) * LN + l] + dt6 * (B[(BA + 11) * LN + l] + k)
             B[(BX + 11) * LN + l] = v
             B[(BT + 11) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 11) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 11) * LN + l] = B[(BA + 11) * LN + l] * keep + k * w
+            B[(BA + 11) * LN + l] = B[(BA + 11) * LN + l] + k * w
             B[(BT + 11) * LN + l] = B[(BX + 11) * LN + l] + c * k
         # state 7
         k = r1 - qm
@@ -326,11 +345,12 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 7) * LN + l] + dt6 * (B[(BA + 7) * LN + l] + k)
             B[(BX + 7) * LN + l] = v
             B[(BT + 7) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 7) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 7) * LN + l] = B[(BA + 7) * LN + l] * keep + k * w
+            B[(BA + 7) * LN + l] = B[(BA + 7) * LN + l] + k * w
             B[(BT + 7) * LN + l] = B[(BX + 7) * LN + l] + c * k
-        enorm = e0 * e0 + e1 * e1
+        enorm = en0 * en0 + en1 * en1
         frozen = False
         sig = 0.0
         proj = False
@@ -358,9 +378,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 12) * LN + l] = v
             B[(BT + 12) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 12) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 12) * LN + l] = B[(BA + 12) * LN + l] * keep + rate * w
+            B[(BA + 12) * LN + l] = B[(BA + 12) * LN + l] + rate * w
             B[(BT + 12) * LN + l] = B[(BX + 12) * LN + l] + c * rate
         # Mhat[0, 1]
         th = B[(BT + 13) * LN + l]
@@ -379,9 +400,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 13) * LN + l] = v
             B[(BT + 13) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 13) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 13) * LN + l] = B[(BA + 13) * LN + l] * keep + rate * w
+            B[(BA + 13) * LN + l] = B[(BA + 13) * LN + l] + rate * w
             B[(BT + 13) * LN + l] = B[(BX + 13) * LN + l] + c * rate
         # Mhat[1, 1]
         th = B[(BT + 14) * LN + l]
@@ -399,9 +421,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 14) * LN + l] = v
             B[(BT + 14) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 14) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 14) * LN + l] = B[(BA + 14) * LN + l] * keep + rate * w
+            B[(BA + 14) * LN + l] = B[(BA + 14) * LN + l] + rate * w
             B[(BT + 14) * LN + l] = B[(BX + 14) * LN + l] + c * rate
         # Nhat[0, (0, 0)]
         qq = qd0 * qd0
@@ -420,9 +443,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 15) * LN + l] = v
             B[(BT + 15) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 15) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 15) * LN + l] = B[(BA + 15) * LN + l] * keep + rate * w
+            B[(BA + 15) * LN + l] = B[(BA + 15) * LN + l] + rate * w
             B[(BT + 15) * LN + l] = B[(BX + 15) * LN + l] + c * rate
         # Nhat[0, (0, 1)]
         qq = qd0 * qd1
@@ -441,9 +465,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 16) * LN + l] = v
             B[(BT + 16) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 16) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 16) * LN + l] = B[(BA + 16) * LN + l] * keep + rate * w
+            B[(BA + 16) * LN + l] = B[(BA + 16) * LN + l] + rate * w
             B[(BT + 16) * LN + l] = B[(BX + 16) * LN + l] + c * rate
         # Nhat[0, (1, 1)]
         qq = qd1 * qd1
@@ -462,9 +487,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 17) * LN + l] = v
             B[(BT + 17) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 17) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 17) * LN + l] = B[(BA + 17) * LN + l] * keep + rate * w
+            B[(BA + 17) * LN + l] = B[(BA + 17) * LN + l] + rate * w
             B[(BT + 17) * LN + l] = B[(BX + 17) * LN + l] + c * rate
         # Nhat[1, (0, 0)]
         qq = qd0 * qd0
@@ -483,9 +509,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 18) * LN + l] = v
             B[(BT + 18) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 18) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 18) * LN + l] = B[(BA + 18) * LN + l] * keep + rate * w
+            B[(BA + 18) * LN + l] = B[(BA + 18) * LN + l] + rate * w
             B[(BT + 18) * LN + l] = B[(BX + 18) * LN + l] + c * rate
         # Nhat[1, (0, 1)]
         qq = qd0 * qd1
@@ -504,9 +531,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 19) * LN + l] = v
             B[(BT + 19) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 19) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 19) * LN + l] = B[(BA + 19) * LN + l] * keep + rate * w
+            B[(BA + 19) * LN + l] = B[(BA + 19) * LN + l] + rate * w
             B[(BT + 19) * LN + l] = B[(BX + 19) * LN + l] + c * rate
         # Nhat[1, (1, 1)]
         qq = qd1 * qd1
@@ -525,9 +553,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 20) * LN + l] = v
             B[(BT + 20) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 20) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 20) * LN + l] = B[(BA + 20) * LN + l] * keep + rate * w
+            B[(BA + 20) * LN + l] = B[(BA + 20) * LN + l] + rate * w
             B[(BT + 20) * LN + l] = B[(BX + 20) * LN + l] + c * rate
         # joint 0: actuator limit, integrator
         tmax = B[(BI + R_G + 12) * LN + l]
@@ -539,9 +568,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 4) * LN + l] + dt6 * (B[(BA + 4) * LN + l] + k)
             B[(BX + 4) * LN + l] = v
             B[(BT + 4) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 4) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 4) * LN + l] = B[(BA + 4) * LN + l] * keep + k * w
+            B[(BA + 4) * LN + l] = B[(BA + 4) * LN + l] + k * w
             B[(BT + 4) * LN + l] = B[(BX + 4) * LN + l] + c * k
         # joint 1: actuator limit, integrator
         tmax = B[(BI + R_G + 13) * LN + l]
@@ -553,9 +583,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 5) * LN + l] + dt6 * (B[(BA + 5) * LN + l] + k)
             B[(BX + 5) * LN + l] = v
             B[(BT + 5) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 5) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 5) * LN + l] = B[(BA + 5) * LN + l] * keep + k * w
+            B[(BA + 5) * LN + l] = B[(BA + 5) * LN + l] + k * w
             B[(BT + 5) * LN + l] = B[(BX + 5) * LN + l] + c * k
         # the plant at the true pose: M qdd = tau - h (th: the 15 parameter rows of _lanes_common._theta)
         th = (B[(BI + R_TH + 0) * LN + l], B[(BI + R_TH + 1) * LN + l], B[(BI + R_TH + 2) * LN + l],
@@ -571,9 +602,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 0) * LN + l] + dt6 * (B[(BA + 0) * LN + l] + k)
             B[(BX + 0) * LN + l] = v
             B[(BT + 0) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 0) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 0) * LN + l] = B[(BA + 0) * LN + l] * keep + k * w
+            B[(BA + 0) * LN + l] = B[(BA + 0) * LN + l] + k * w
             B[(BT + 0) * LN + l] = B[(BX + 0) * LN + l] + c * k
         # state 2
         k = acc[0]
@@ -581,9 +613,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 2) * LN + l] + dt6 * (B[(BA + 2) * LN + l] + k)
             B[(BX + 2) * LN + l] = v
             B[(BT + 2) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 2) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 2) * LN + l] = B[(BA + 2) * LN + l] * keep + k * w
+            B[(BA + 2) * LN + l] = B[(BA + 2) * LN + l] + k * w
             B[(BT + 2) * LN + l] = B[(BX + 2) * LN + l] + c * k
         # state 1
         k = qd1
@@ -591,9 +624,10 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 1) * LN + l] + dt6 * (B[(BA + 1) * LN + l] + k)
             B[(BX + 1) * LN + l] = v
             B[(BT + 1) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 1) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 1) * LN + l] = B[(BA + 1) * LN + l] * keep + k * w
+            B[(BA + 1) * LN + l] = B[(BA + 1) * LN + l] + k * w
             B[(BT + 1) * LN + l] = B[(BX + 1) * LN + l] + c * k
         # state 3
         k = acc[1]
@@ -601,15 +635,22 @@ def horowitz_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 3) * LN + l] + dt6 * (B[(BA + 3) * LN + l] + k)
             B[(BX + 3) * LN + l] = v
             B[(BT + 3) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 3) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 3) * LN + l] = B[(BA + 3) * LN + l] * keep + k * w
+            B[(BA + 3) * LN + l] = B[(BA + 3) * LN + l] + k * w
             B[(BT + 3) * LN + l] = B[(BX + 3) * LN + l] + c * k
         # a torque (at every stage) or an updated state out of bounds or not finite, or an angle out
         # of the reduction's range: the lane leaves the lanes
-        ok = (abs(ta0) <= xmax) & (abs(ta1) <= xmax)
+        # (the largest magnitude of the torques and, with final, the updated states, ordered by its bits:
+        # as integers they order |v| as the doubles do, NaN above inf; against xmax's (> 0) that is
+        # exactly not (|v| <= xmax) for some v, an operation fewer per value than that compare)
+        vt = f64_bits(ta0) & ABS_BITS
+        vt = max(vt, f64_bits(ta1) & ABS_BITS)
+        if final:
+            vt = max(vt, vbig)
         flag = B[(BO + O_STICKY) * LN + l]
-        B[(BO + O_STICKY) * LN + l] = flag if ok & (not big) & (not bad) else 1.0
+        B[(BO + O_STICKY) * LN + l] = flag if (vt <= f64_bits(xmax)) & (not big) else 1.0
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -619,12 +660,11 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
     nb.literally(grav_on)
     nb.literally(fric_on)
     nb.literally(final)
-    # ACC = k (first stage) or ACC + 2 k, as products (exact: 0 * a + k, 1 * a + 2 * k) so that
-    # the lane loop carries no branch
-    keep = 0.0 if first else 1.0
+    # ACC = k1 + 2 k2 + 2 k3 as ACC + w k (w = 1 first, 2 after; exact): the final update resets
+    # ACC to zero (and the block starts at zero), so the lane loop carries no branch
     w = 1.0 if first else 2.0
     for l in range(LN):
-        bad = False
+        vbig = 0
         xmax = B[(BI + R_XMAX) * LN + l]
         q0 = B[(BT + 0) * LN + l]
         qd0 = B[(BT + 3) * LN + l]
@@ -639,12 +679,15 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
         tq1 = 0.0
         tq2 = 0.0
         if fric_on:
-            ceps = B[(BI + R_CEPS) * LN + l]
-            tq0 = tanh_branchless(qd0 / ceps)
-            tq1 = tanh_branchless(qd1 / ceps)
-            tq2 = tanh_branchless(qd2 / ceps)
+            iceps2 = 2.0 / B[(BI + R_CEPS) * LN + l]
+            tq0 = tanh_of_half(qd0 * iceps2)
+            tq1 = tanh_of_half(qd1 * iceps2)
+            tq2 = tanh_of_half(qd2 * iceps2)
         tq = (tq0, tq1, tq2)
-        pid = B[(BI + R_G + 24) * LN + l] > 0.5
+        # the outer law: PID on the error, or I-PD (eq. 5.13), which is the PID law with r = rd = 0
+        # in its terms (exact but for the sign of a zero: kp (0 - q) + ki xi + kd (0 - qd) = ki xi - kp q
+        # - kd qd), so r and rd enter scaled by pidf = 1 or 0 (a finite reference)
+        pidf = 1.0 if B[(BI + R_G + 24) * LN + l] > 0.5 else 0.0
         # joint 0: outer laws of plant and model (PID or I-PD), model following
         r0 = B[(BI + R_R + 0) * LN + l]
         rd = B[(BI + R_RD + 0) * LN + l]
@@ -655,25 +698,25 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
         xim = B[(BT + 9) * LN + l]
         qm = B[(BT + 12) * LN + l]
         qdm0 = B[(BT + 15) * LN + l]
-        u_pid = kp * (r0 - q0) + ki * xi + kd * (rd - qd0)
-        u_ipd = ki * xi - kp * q0 - kd * qd0
-        u0 = u_pid if pid else u_ipd
-        u_pid = kp * (r0 - qm) + ki * xim + kd * (rd - qdm0)
-        u_ipd = ki * xim - kp * qm - kd * qdm0
-        um = u_pid if pid else u_ipd
-        e0 = q0 - qm
-        ed = qd0 - qdm0
-        y0 = -(ed + B[(BI + R_G + 15) * LN + l] * e0)
-        t0 = -B[(BI + R_G + 9) * LN + l] * e0 - B[(BI + R_G + 12) * LN + l] * ed
+        ru = r0 * pidf
+        rdu = rd * pidf
+        u0 = kp * (ru - q0) + ki * xi + kd * (rdu - qd0)
+        um = kp * (ru - qm) + ki * xim + kd * (rdu - qdm0)
+        # the tracking error negated (en = -e exactly): y = -(ed + lam e), t = -F_p e - F_v ed
+        en0 = qm - q0
+        edn = qdm0 - qd0
+        y0 = edn + B[(BI + R_G + 15) * LN + l] * en0
+        t0 = B[(BI + R_G + 9) * LN + l] * en0 + B[(BI + R_G + 12) * LN + l] * edn
         # state 12
         k = qdm0
         if final:
             v = B[(BX + 12) * LN + l] + dt6 * (B[(BA + 12) * LN + l] + k)
             B[(BX + 12) * LN + l] = v
             B[(BT + 12) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 12) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 12) * LN + l] = B[(BA + 12) * LN + l] * keep + k * w
+            B[(BA + 12) * LN + l] = B[(BA + 12) * LN + l] + k * w
             B[(BT + 12) * LN + l] = B[(BX + 12) * LN + l] + c * k
         # state 15
         k = um
@@ -681,9 +724,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 15) * LN + l] + dt6 * (B[(BA + 15) * LN + l] + k)
             B[(BX + 15) * LN + l] = v
             B[(BT + 15) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 15) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 15) * LN + l] = B[(BA + 15) * LN + l] * keep + k * w
+            B[(BA + 15) * LN + l] = B[(BA + 15) * LN + l] + k * w
             B[(BT + 15) * LN + l] = B[(BX + 15) * LN + l] + c * k
         # state 9
         k = r0 - qm
@@ -691,9 +735,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 9) * LN + l] + dt6 * (B[(BA + 9) * LN + l] + k)
             B[(BX + 9) * LN + l] = v
             B[(BT + 9) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 9) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 9) * LN + l] = B[(BA + 9) * LN + l] * keep + k * w
+            B[(BA + 9) * LN + l] = B[(BA + 9) * LN + l] + k * w
             B[(BT + 9) * LN + l] = B[(BX + 9) * LN + l] + c * k
         # joint 1: outer laws of plant and model (PID or I-PD), model following
         r1 = B[(BI + R_R + 1) * LN + l]
@@ -705,25 +750,25 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
         xim = B[(BT + 10) * LN + l]
         qm = B[(BT + 13) * LN + l]
         qdm1 = B[(BT + 16) * LN + l]
-        u_pid = kp * (r1 - q1) + ki * xi + kd * (rd - qd1)
-        u_ipd = ki * xi - kp * q1 - kd * qd1
-        u1 = u_pid if pid else u_ipd
-        u_pid = kp * (r1 - qm) + ki * xim + kd * (rd - qdm1)
-        u_ipd = ki * xim - kp * qm - kd * qdm1
-        um = u_pid if pid else u_ipd
-        e1 = q1 - qm
-        ed = qd1 - qdm1
-        y1 = -(ed + B[(BI + R_G + 16) * LN + l] * e1)
-        t1 = -B[(BI + R_G + 10) * LN + l] * e1 - B[(BI + R_G + 13) * LN + l] * ed
+        ru = r1 * pidf
+        rdu = rd * pidf
+        u1 = kp * (ru - q1) + ki * xi + kd * (rdu - qd1)
+        um = kp * (ru - qm) + ki * xim + kd * (rdu - qdm1)
+        # the tracking error negated (en = -e exactly): y = -(ed + lam e), t = -F_p e - F_v ed
+        en1 = qm - q1
+        edn = qdm1 - qd1
+        y1 = edn + B[(BI + R_G + 16) * LN + l] * en1
+        t1 = B[(BI + R_G + 10) * LN + l] * en1 + B[(BI + R_G + 13) * LN + l] * edn
         # state 13
         k = qdm1
         if final:
             v = B[(BX + 13) * LN + l] + dt6 * (B[(BA + 13) * LN + l] + k)
             B[(BX + 13) * LN + l] = v
             B[(BT + 13) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 13) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 13) * LN + l] = B[(BA + 13) * LN + l] * keep + k * w
+            B[(BA + 13) * LN + l] = B[(BA + 13) * LN + l] + k * w
             B[(BT + 13) * LN + l] = B[(BX + 13) * LN + l] + c * k
         # state 16
         k = um
@@ -731,9 +776,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 16) * LN + l] + dt6 * (B[(BA + 16) * LN + l] + k)
             B[(BX + 16) * LN + l] = v
             B[(BT + 16) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 16) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 16) * LN + l] = B[(BA + 16) * LN + l] * keep + k * w
+            B[(BA + 16) * LN + l] = B[(BA + 16) * LN + l] + k * w
             B[(BT + 16) * LN + l] = B[(BX + 16) * LN + l] + c * k
         # state 10
         k = r1 - qm
@@ -741,9 +787,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 10) * LN + l] + dt6 * (B[(BA + 10) * LN + l] + k)
             B[(BX + 10) * LN + l] = v
             B[(BT + 10) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 10) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 10) * LN + l] = B[(BA + 10) * LN + l] * keep + k * w
+            B[(BA + 10) * LN + l] = B[(BA + 10) * LN + l] + k * w
             B[(BT + 10) * LN + l] = B[(BX + 10) * LN + l] + c * k
         # joint 2: outer laws of plant and model (PID or I-PD), model following
         r2 = B[(BI + R_R + 2) * LN + l]
@@ -755,25 +802,25 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
         xim = B[(BT + 11) * LN + l]
         qm = B[(BT + 14) * LN + l]
         qdm2 = B[(BT + 17) * LN + l]
-        u_pid = kp * (r2 - q2) + ki * xi + kd * (rd - qd2)
-        u_ipd = ki * xi - kp * q2 - kd * qd2
-        u2 = u_pid if pid else u_ipd
-        u_pid = kp * (r2 - qm) + ki * xim + kd * (rd - qdm2)
-        u_ipd = ki * xim - kp * qm - kd * qdm2
-        um = u_pid if pid else u_ipd
-        e2 = q2 - qm
-        ed = qd2 - qdm2
-        y2 = -(ed + B[(BI + R_G + 17) * LN + l] * e2)
-        t2 = -B[(BI + R_G + 11) * LN + l] * e2 - B[(BI + R_G + 14) * LN + l] * ed
+        ru = r2 * pidf
+        rdu = rd * pidf
+        u2 = kp * (ru - q2) + ki * xi + kd * (rdu - qd2)
+        um = kp * (ru - qm) + ki * xim + kd * (rdu - qdm2)
+        # the tracking error negated (en = -e exactly): y = -(ed + lam e), t = -F_p e - F_v ed
+        en2 = qm - q2
+        edn = qdm2 - qd2
+        y2 = edn + B[(BI + R_G + 17) * LN + l] * en2
+        t2 = B[(BI + R_G + 11) * LN + l] * en2 + B[(BI + R_G + 14) * LN + l] * edn
         # state 14
         k = qdm2
         if final:
             v = B[(BX + 14) * LN + l] + dt6 * (B[(BA + 14) * LN + l] + k)
             B[(BX + 14) * LN + l] = v
             B[(BT + 14) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 14) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 14) * LN + l] = B[(BA + 14) * LN + l] * keep + k * w
+            B[(BA + 14) * LN + l] = B[(BA + 14) * LN + l] + k * w
             B[(BT + 14) * LN + l] = B[(BX + 14) * LN + l] + c * k
         # state 17
         k = um
@@ -781,9 +828,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 17) * LN + l] + dt6 * (B[(BA + 17) * LN + l] + k)
             B[(BX + 17) * LN + l] = v
             B[(BT + 17) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 17) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 17) * LN + l] = B[(BA + 17) * LN + l] * keep + k * w
+            B[(BA + 17) * LN + l] = B[(BA + 17) * LN + l] + k * w
             B[(BT + 17) * LN + l] = B[(BX + 17) * LN + l] + c * k
         # state 11
         k = r2 - qm
@@ -791,11 +839,12 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 11) * LN + l] + dt6 * (B[(BA + 11) * LN + l] + k)
             B[(BX + 11) * LN + l] = v
             B[(BT + 11) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 11) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 11) * LN + l] = B[(BA + 11) * LN + l] * keep + k * w
+            B[(BA + 11) * LN + l] = B[(BA + 11) * LN + l] + k * w
             B[(BT + 11) * LN + l] = B[(BX + 11) * LN + l] + c * k
-        enorm = e0 * e0 + e1 * e1 + e2 * e2
+        enorm = en0 * en0 + en1 * en1 + en2 * en2
         frozen = False
         sig = 0.0
         proj = False
@@ -823,9 +872,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 18) * LN + l] = v
             B[(BT + 18) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 18) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 18) * LN + l] = B[(BA + 18) * LN + l] * keep + rate * w
+            B[(BA + 18) * LN + l] = B[(BA + 18) * LN + l] + rate * w
             B[(BT + 18) * LN + l] = B[(BX + 18) * LN + l] + c * rate
         # Mhat[0, 1]
         th = B[(BT + 19) * LN + l]
@@ -844,9 +894,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 19) * LN + l] = v
             B[(BT + 19) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 19) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 19) * LN + l] = B[(BA + 19) * LN + l] * keep + rate * w
+            B[(BA + 19) * LN + l] = B[(BA + 19) * LN + l] + rate * w
             B[(BT + 19) * LN + l] = B[(BX + 19) * LN + l] + c * rate
         # Mhat[0, 2]
         th = B[(BT + 20) * LN + l]
@@ -865,9 +916,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 20) * LN + l] = v
             B[(BT + 20) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 20) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 20) * LN + l] = B[(BA + 20) * LN + l] * keep + rate * w
+            B[(BA + 20) * LN + l] = B[(BA + 20) * LN + l] + rate * w
             B[(BT + 20) * LN + l] = B[(BX + 20) * LN + l] + c * rate
         # Mhat[1, 1]
         th = B[(BT + 21) * LN + l]
@@ -885,9 +937,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 21) * LN + l] = v
             B[(BT + 21) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 21) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 21) * LN + l] = B[(BA + 21) * LN + l] * keep + rate * w
+            B[(BA + 21) * LN + l] = B[(BA + 21) * LN + l] + rate * w
             B[(BT + 21) * LN + l] = B[(BX + 21) * LN + l] + c * rate
         # Mhat[1, 2]
         th = B[(BT + 22) * LN + l]
@@ -906,9 +959,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 22) * LN + l] = v
             B[(BT + 22) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 22) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 22) * LN + l] = B[(BA + 22) * LN + l] * keep + rate * w
+            B[(BA + 22) * LN + l] = B[(BA + 22) * LN + l] + rate * w
             B[(BT + 22) * LN + l] = B[(BX + 22) * LN + l] + c * rate
         # Mhat[2, 2]
         th = B[(BT + 23) * LN + l]
@@ -926,9 +980,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 23) * LN + l] = v
             B[(BT + 23) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 23) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 23) * LN + l] = B[(BA + 23) * LN + l] * keep + rate * w
+            B[(BA + 23) * LN + l] = B[(BA + 23) * LN + l] + rate * w
             B[(BT + 23) * LN + l] = B[(BX + 23) * LN + l] + c * rate
         # Nhat[0, (0, 0)]
         qq = qd0 * qd0
@@ -947,9 +1002,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 24) * LN + l] = v
             B[(BT + 24) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 24) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 24) * LN + l] = B[(BA + 24) * LN + l] * keep + rate * w
+            B[(BA + 24) * LN + l] = B[(BA + 24) * LN + l] + rate * w
             B[(BT + 24) * LN + l] = B[(BX + 24) * LN + l] + c * rate
         # Nhat[0, (0, 1)]
         qq = qd0 * qd1
@@ -968,9 +1024,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 25) * LN + l] = v
             B[(BT + 25) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 25) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 25) * LN + l] = B[(BA + 25) * LN + l] * keep + rate * w
+            B[(BA + 25) * LN + l] = B[(BA + 25) * LN + l] + rate * w
             B[(BT + 25) * LN + l] = B[(BX + 25) * LN + l] + c * rate
         # Nhat[0, (0, 2)]
         qq = qd0 * qd2
@@ -989,9 +1046,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 26) * LN + l] = v
             B[(BT + 26) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 26) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 26) * LN + l] = B[(BA + 26) * LN + l] * keep + rate * w
+            B[(BA + 26) * LN + l] = B[(BA + 26) * LN + l] + rate * w
             B[(BT + 26) * LN + l] = B[(BX + 26) * LN + l] + c * rate
         # Nhat[0, (1, 1)]
         qq = qd1 * qd1
@@ -1010,9 +1068,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 27) * LN + l] = v
             B[(BT + 27) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 27) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 27) * LN + l] = B[(BA + 27) * LN + l] * keep + rate * w
+            B[(BA + 27) * LN + l] = B[(BA + 27) * LN + l] + rate * w
             B[(BT + 27) * LN + l] = B[(BX + 27) * LN + l] + c * rate
         # Nhat[0, (1, 2)]
         qq = qd1 * qd2
@@ -1031,9 +1090,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 28) * LN + l] = v
             B[(BT + 28) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 28) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 28) * LN + l] = B[(BA + 28) * LN + l] * keep + rate * w
+            B[(BA + 28) * LN + l] = B[(BA + 28) * LN + l] + rate * w
             B[(BT + 28) * LN + l] = B[(BX + 28) * LN + l] + c * rate
         # Nhat[0, (2, 2)]
         qq = qd2 * qd2
@@ -1052,9 +1112,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 29) * LN + l] = v
             B[(BT + 29) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 29) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 29) * LN + l] = B[(BA + 29) * LN + l] * keep + rate * w
+            B[(BA + 29) * LN + l] = B[(BA + 29) * LN + l] + rate * w
             B[(BT + 29) * LN + l] = B[(BX + 29) * LN + l] + c * rate
         # Nhat[1, (0, 0)]
         qq = qd0 * qd0
@@ -1073,9 +1134,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 30) * LN + l] = v
             B[(BT + 30) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 30) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 30) * LN + l] = B[(BA + 30) * LN + l] * keep + rate * w
+            B[(BA + 30) * LN + l] = B[(BA + 30) * LN + l] + rate * w
             B[(BT + 30) * LN + l] = B[(BX + 30) * LN + l] + c * rate
         # Nhat[1, (0, 1)]
         qq = qd0 * qd1
@@ -1094,9 +1156,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 31) * LN + l] = v
             B[(BT + 31) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 31) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 31) * LN + l] = B[(BA + 31) * LN + l] * keep + rate * w
+            B[(BA + 31) * LN + l] = B[(BA + 31) * LN + l] + rate * w
             B[(BT + 31) * LN + l] = B[(BX + 31) * LN + l] + c * rate
         # Nhat[1, (0, 2)]
         qq = qd0 * qd2
@@ -1115,9 +1178,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 32) * LN + l] = v
             B[(BT + 32) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 32) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 32) * LN + l] = B[(BA + 32) * LN + l] * keep + rate * w
+            B[(BA + 32) * LN + l] = B[(BA + 32) * LN + l] + rate * w
             B[(BT + 32) * LN + l] = B[(BX + 32) * LN + l] + c * rate
         # Nhat[1, (1, 1)]
         qq = qd1 * qd1
@@ -1136,9 +1200,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 33) * LN + l] = v
             B[(BT + 33) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 33) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 33) * LN + l] = B[(BA + 33) * LN + l] * keep + rate * w
+            B[(BA + 33) * LN + l] = B[(BA + 33) * LN + l] + rate * w
             B[(BT + 33) * LN + l] = B[(BX + 33) * LN + l] + c * rate
         # Nhat[1, (1, 2)]
         qq = qd1 * qd2
@@ -1157,9 +1222,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 34) * LN + l] = v
             B[(BT + 34) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 34) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 34) * LN + l] = B[(BA + 34) * LN + l] * keep + rate * w
+            B[(BA + 34) * LN + l] = B[(BA + 34) * LN + l] + rate * w
             B[(BT + 34) * LN + l] = B[(BX + 34) * LN + l] + c * rate
         # Nhat[1, (2, 2)]
         qq = qd2 * qd2
@@ -1178,9 +1244,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 35) * LN + l] = v
             B[(BT + 35) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 35) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 35) * LN + l] = B[(BA + 35) * LN + l] * keep + rate * w
+            B[(BA + 35) * LN + l] = B[(BA + 35) * LN + l] + rate * w
             B[(BT + 35) * LN + l] = B[(BX + 35) * LN + l] + c * rate
         # Nhat[2, (0, 0)]
         qq = qd0 * qd0
@@ -1199,9 +1266,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 36) * LN + l] = v
             B[(BT + 36) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 36) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 36) * LN + l] = B[(BA + 36) * LN + l] * keep + rate * w
+            B[(BA + 36) * LN + l] = B[(BA + 36) * LN + l] + rate * w
             B[(BT + 36) * LN + l] = B[(BX + 36) * LN + l] + c * rate
         # Nhat[2, (0, 1)]
         qq = qd0 * qd1
@@ -1220,9 +1288,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 37) * LN + l] = v
             B[(BT + 37) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 37) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 37) * LN + l] = B[(BA + 37) * LN + l] * keep + rate * w
+            B[(BA + 37) * LN + l] = B[(BA + 37) * LN + l] + rate * w
             B[(BT + 37) * LN + l] = B[(BX + 37) * LN + l] + c * rate
         # Nhat[2, (0, 2)]
         qq = qd0 * qd2
@@ -1241,9 +1310,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 38) * LN + l] = v
             B[(BT + 38) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 38) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 38) * LN + l] = B[(BA + 38) * LN + l] * keep + rate * w
+            B[(BA + 38) * LN + l] = B[(BA + 38) * LN + l] + rate * w
             B[(BT + 38) * LN + l] = B[(BX + 38) * LN + l] + c * rate
         # Nhat[2, (1, 1)]
         qq = qd1 * qd1
@@ -1262,9 +1332,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 39) * LN + l] = v
             B[(BT + 39) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 39) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 39) * LN + l] = B[(BA + 39) * LN + l] * keep + rate * w
+            B[(BA + 39) * LN + l] = B[(BA + 39) * LN + l] + rate * w
             B[(BT + 39) * LN + l] = B[(BX + 39) * LN + l] + c * rate
         # Nhat[2, (1, 2)]
         qq = qd1 * qd2
@@ -1283,9 +1354,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 40) * LN + l] = v
             B[(BT + 40) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 40) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 40) * LN + l] = B[(BA + 40) * LN + l] * keep + rate * w
+            B[(BA + 40) * LN + l] = B[(BA + 40) * LN + l] + rate * w
             B[(BT + 40) * LN + l] = B[(BX + 40) * LN + l] + c * rate
         # Nhat[2, (2, 2)]
         qq = qd2 * qd2
@@ -1304,9 +1376,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 41) * LN + l] = v
             B[(BT + 41) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 41) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 41) * LN + l] = B[(BA + 41) * LN + l] * keep + rate * w
+            B[(BA + 41) * LN + l] = B[(BA + 41) * LN + l] + rate * w
             B[(BT + 41) * LN + l] = B[(BX + 41) * LN + l] + c * rate
         # joint 0: actuator limit, integrator
         tmax = B[(BI + R_G + 18) * LN + l]
@@ -1318,9 +1391,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 6) * LN + l] + dt6 * (B[(BA + 6) * LN + l] + k)
             B[(BX + 6) * LN + l] = v
             B[(BT + 6) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 6) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 6) * LN + l] = B[(BA + 6) * LN + l] * keep + k * w
+            B[(BA + 6) * LN + l] = B[(BA + 6) * LN + l] + k * w
             B[(BT + 6) * LN + l] = B[(BX + 6) * LN + l] + c * k
         # joint 1: actuator limit, integrator
         tmax = B[(BI + R_G + 19) * LN + l]
@@ -1332,9 +1406,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 7) * LN + l] + dt6 * (B[(BA + 7) * LN + l] + k)
             B[(BX + 7) * LN + l] = v
             B[(BT + 7) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 7) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 7) * LN + l] = B[(BA + 7) * LN + l] * keep + k * w
+            B[(BA + 7) * LN + l] = B[(BA + 7) * LN + l] + k * w
             B[(BT + 7) * LN + l] = B[(BX + 7) * LN + l] + c * k
         # joint 2: actuator limit, integrator
         tmax = B[(BI + R_G + 20) * LN + l]
@@ -1346,9 +1421,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 8) * LN + l] + dt6 * (B[(BA + 8) * LN + l] + k)
             B[(BX + 8) * LN + l] = v
             B[(BT + 8) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 8) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 8) * LN + l] = B[(BA + 8) * LN + l] * keep + k * w
+            B[(BA + 8) * LN + l] = B[(BA + 8) * LN + l] + k * w
             B[(BT + 8) * LN + l] = B[(BX + 8) * LN + l] + c * k
         # the plant at the true pose: M qdd = tau - h (th: the 15 parameter rows of _lanes_common._theta)
         th = (B[(BI + R_TH + 0) * LN + l], B[(BI + R_TH + 1) * LN + l], B[(BI + R_TH + 2) * LN + l],
@@ -1364,9 +1440,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 0) * LN + l] + dt6 * (B[(BA + 0) * LN + l] + k)
             B[(BX + 0) * LN + l] = v
             B[(BT + 0) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 0) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 0) * LN + l] = B[(BA + 0) * LN + l] * keep + k * w
+            B[(BA + 0) * LN + l] = B[(BA + 0) * LN + l] + k * w
             B[(BT + 0) * LN + l] = B[(BX + 0) * LN + l] + c * k
         # state 3
         k = acc[0]
@@ -1374,9 +1451,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 3) * LN + l] + dt6 * (B[(BA + 3) * LN + l] + k)
             B[(BX + 3) * LN + l] = v
             B[(BT + 3) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 3) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 3) * LN + l] = B[(BA + 3) * LN + l] * keep + k * w
+            B[(BA + 3) * LN + l] = B[(BA + 3) * LN + l] + k * w
             B[(BT + 3) * LN + l] = B[(BX + 3) * LN + l] + c * k
         # state 1
         k = qd1
@@ -1384,9 +1462,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 1) * LN + l] + dt6 * (B[(BA + 1) * LN + l] + k)
             B[(BX + 1) * LN + l] = v
             B[(BT + 1) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 1) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 1) * LN + l] = B[(BA + 1) * LN + l] * keep + k * w
+            B[(BA + 1) * LN + l] = B[(BA + 1) * LN + l] + k * w
             B[(BT + 1) * LN + l] = B[(BX + 1) * LN + l] + c * k
         # state 4
         k = acc[1]
@@ -1394,9 +1473,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 4) * LN + l] + dt6 * (B[(BA + 4) * LN + l] + k)
             B[(BX + 4) * LN + l] = v
             B[(BT + 4) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 4) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 4) * LN + l] = B[(BA + 4) * LN + l] * keep + k * w
+            B[(BA + 4) * LN + l] = B[(BA + 4) * LN + l] + k * w
             B[(BT + 4) * LN + l] = B[(BX + 4) * LN + l] + c * k
         # state 2
         k = qd2
@@ -1404,9 +1484,10 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 2) * LN + l] + dt6 * (B[(BA + 2) * LN + l] + k)
             B[(BX + 2) * LN + l] = v
             B[(BT + 2) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 2) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 2) * LN + l] = B[(BA + 2) * LN + l] * keep + k * w
+            B[(BA + 2) * LN + l] = B[(BA + 2) * LN + l] + k * w
             B[(BT + 2) * LN + l] = B[(BX + 2) * LN + l] + c * k
         # state 5
         k = acc[2]
@@ -1414,15 +1495,23 @@ def horowitz_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 5) * LN + l] + dt6 * (B[(BA + 5) * LN + l] + k)
             B[(BX + 5) * LN + l] = v
             B[(BT + 5) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 5) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 5) * LN + l] = B[(BA + 5) * LN + l] * keep + k * w
+            B[(BA + 5) * LN + l] = B[(BA + 5) * LN + l] + k * w
             B[(BT + 5) * LN + l] = B[(BX + 5) * LN + l] + c * k
         # a torque (at every stage) or an updated state out of bounds or not finite, or an angle out
         # of the reduction's range: the lane leaves the lanes
-        ok = (abs(ta0) <= xmax) & (abs(ta1) <= xmax) & (abs(ta2) <= xmax)
+        # (the largest magnitude of the torques and, with final, the updated states, ordered by its bits:
+        # as integers they order |v| as the doubles do, NaN above inf; against xmax's (> 0) that is
+        # exactly not (|v| <= xmax) for some v, an operation fewer per value than that compare)
+        vt = f64_bits(ta0) & ABS_BITS
+        vt = max(vt, f64_bits(ta1) & ABS_BITS)
+        vt = max(vt, f64_bits(ta2) & ABS_BITS)
+        if final:
+            vt = max(vt, vbig)
         flag = B[(BO + O_STICKY) * LN + l]
-        B[(BO + O_STICKY) * LN + l] = flag if ok & (not big) & (not bad) else 1.0
+        B[(BO + O_STICKY) * LN + l] = flag if (vt <= f64_bits(xmax)) & (not big) else 1.0
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -1432,22 +1521,24 @@ def sadegh_1(robust, grav_on, fric_on, final, B, first, c, dt6):
     nb.literally(grav_on)
     nb.literally(fric_on)
     nb.literally(final)
-    # ACC = k (first stage) or ACC + 2 k, as products (exact: 0 * a + k, 1 * a + 2 * k) so that
-    # the lane loop carries no branch
-    keep = 0.0 if first else 1.0
+    # ACC = k1 + 2 k2 + 2 k3 as ACC + w k (w = 1 first, 2 after; exact): the final update resets
+    # ACC to zero (and the block starts at zero), so the lane loop carries no branch
     w = 1.0 if first else 2.0
     for l in range(LN):
-        bad = False
+        vbig = 0
         xmax = B[(BI + R_XMAX) * LN + l]
         q0 = B[(BT + 0) * LN + l]
         qd0 = B[(BT + 1) * LN + l]
         q = (q0, 0.0, 0.0)
         qd = (qd0, 0.0, 0.0)
         cp, sp, cph, big = _trig(1, grav_on, q)
-        ceps = B[(BI + R_CEPS) * LN + l]
-        tq0 = tanh_branchless(qd0 / ceps)
+        iceps2 = 2.0 / B[(BI + R_CEPS) * LN + l]
+        tq0 = tanh_of_half(qd0 * iceps2)
         tq = (tq0, 0.0, 0.0)
-        pid = B[(BI + R_G + 10) * LN + l] > 0.5
+        # the outer law: PID on the error, or I-PD (eq. 5.13), which is the PID law with r = rd = 0
+        # in its terms (exact but for the sign of a zero: kp (0 - q) + ki xi + kd (0 - qd) = ki xi - kp q
+        # - kd qd), so r and rd enter scaled by pidf = 1 or 0 (a finite reference)
+        pidf = 1.0 if B[(BI + R_G + 10) * LN + l] > 0.5 else 0.0
         # joint 0: outer laws of plant and model (PID or I-PD), model following
         r0 = B[(BI + R_R + 0) * LN + l]
         rd = B[(BI + R_RD + 0) * LN + l]
@@ -1458,25 +1549,25 @@ def sadegh_1(robust, grav_on, fric_on, final, B, first, c, dt6):
         xim = B[(BT + 3) * LN + l]
         qm = B[(BT + 4) * LN + l]
         qdm0 = B[(BT + 5) * LN + l]
-        u_pid = kp * (r0 - q0) + ki * xi + kd * (rd - qd0)
-        u_ipd = ki * xi - kp * q0 - kd * qd0
-        u0 = u_pid if pid else u_ipd
-        u_pid = kp * (r0 - qm) + ki * xim + kd * (rd - qdm0)
-        u_ipd = ki * xim - kp * qm - kd * qdm0
-        um = u_pid if pid else u_ipd
-        e0 = q0 - qm
-        ed = qd0 - qdm0
-        y0 = -(ed + B[(BI + R_G + 5) * LN + l] * e0)
-        t0 = -B[(BI + R_G + 3) * LN + l] * e0 - B[(BI + R_G + 4) * LN + l] * ed
+        ru = r0 * pidf
+        rdu = rd * pidf
+        u0 = kp * (ru - q0) + ki * xi + kd * (rdu - qd0)
+        um = kp * (ru - qm) + ki * xim + kd * (rdu - qdm0)
+        # the tracking error negated (en = -e exactly): y = -(ed + lam e), t = -F_p e - F_v ed
+        en0 = qm - q0
+        edn = qdm0 - qd0
+        y0 = edn + B[(BI + R_G + 5) * LN + l] * en0
+        t0 = B[(BI + R_G + 3) * LN + l] * en0 + B[(BI + R_G + 4) * LN + l] * edn
         # state 4
         k = qdm0
         if final:
             v = B[(BX + 4) * LN + l] + dt6 * (B[(BA + 4) * LN + l] + k)
             B[(BX + 4) * LN + l] = v
             B[(BT + 4) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 4) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 4) * LN + l] = B[(BA + 4) * LN + l] * keep + k * w
+            B[(BA + 4) * LN + l] = B[(BA + 4) * LN + l] + k * w
             B[(BT + 4) * LN + l] = B[(BX + 4) * LN + l] + c * k
         # state 5
         k = um
@@ -1484,9 +1575,10 @@ def sadegh_1(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 5) * LN + l] + dt6 * (B[(BA + 5) * LN + l] + k)
             B[(BX + 5) * LN + l] = v
             B[(BT + 5) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 5) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 5) * LN + l] = B[(BA + 5) * LN + l] * keep + k * w
+            B[(BA + 5) * LN + l] = B[(BA + 5) * LN + l] + k * w
             B[(BT + 5) * LN + l] = B[(BX + 5) * LN + l] + c * k
         # state 3
         k = r0 - qm
@@ -1494,11 +1586,12 @@ def sadegh_1(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 3) * LN + l] + dt6 * (B[(BA + 3) * LN + l] + k)
             B[(BX + 3) * LN + l] = v
             B[(BT + 3) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 3) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 3) * LN + l] = B[(BA + 3) * LN + l] * keep + k * w
+            B[(BA + 3) * LN + l] = B[(BA + 3) * LN + l] + k * w
             B[(BT + 3) * LN + l] = B[(BX + 3) * LN + l] + c * k
-        enorm = e0 * e0
+        enorm = en0 * en0
         frozen = False
         sig = 0.0
         proj = False
@@ -1513,10 +1606,9 @@ def sadegh_1(robust, grav_on, fric_on, final, B, first, c, dt6):
         # absolute rates (cumulative sums along the chain) and T y
         aa0 = u0
         Y0 = y0
-        s0 = 0.0
         # inertia column (0, 0)
         th = B[(BT + 6) * LN + l]
-        s0 += aa0 * th
+        s0 = aa0 * th
         rate = B[(BI + R_G + 13) * LN + l] * (aa0 * Y0)
         if robust:
             rate = rate - sig * (th - B[(BI + R_G + 25) * LN + l])
@@ -1530,9 +1622,10 @@ def sadegh_1(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 6) * LN + l] = v
             B[(BT + 6) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 6) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 6) * LN + l] = B[(BA + 6) * LN + l] * keep + rate * w
+            B[(BA + 6) * LN + l] = B[(BA + 6) * LN + l] + rate * w
             B[(BT + 6) * LN + l] = B[(BX + 6) * LN + l] + c * rate
         grav = B[(BI + R_GRAV) * LN + l]
         # gravity column 0
@@ -1552,13 +1645,13 @@ def sadegh_1(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 7) * LN + l] = v
             B[(BT + 7) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 7) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 7) * LN + l] = B[(BA + 7) * LN + l] * keep + rate * w
+            B[(BA + 7) * LN + l] = B[(BA + 7) * LN + l] + rate * w
             B[(BT + 7) * LN + l] = B[(BX + 7) * LN + l] + c * rate
-        acc = 0.0
         # joint 0: T^T of the absolute sums, viscous and Coulomb columns
-        acc += s0
+        acc = s0
         thv = B[(BT + 8) * LN + l]
         thc = B[(BT + 9) * LN + l]
         t0 += acc + qd0 * thv + tq0 * thc
@@ -1576,9 +1669,10 @@ def sadegh_1(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 8) * LN + l] = v
             B[(BT + 8) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 8) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 8) * LN + l] = B[(BA + 8) * LN + l] * keep + rate * w
+            B[(BA + 8) * LN + l] = B[(BA + 8) * LN + l] + rate * w
             B[(BT + 8) * LN + l] = B[(BX + 8) * LN + l] + c * rate
         th = thc
         rate = B[(BI + R_G + 16) * LN + l] * (tq0 * y0)
@@ -1594,9 +1688,10 @@ def sadegh_1(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 9) * LN + l] = v
             B[(BT + 9) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 9) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 9) * LN + l] = B[(BA + 9) * LN + l] * keep + rate * w
+            B[(BA + 9) * LN + l] = B[(BA + 9) * LN + l] + rate * w
             B[(BT + 9) * LN + l] = B[(BX + 9) * LN + l] + c * rate
         # joint 0: actuator limit, integrator
         tmax = B[(BI + R_G + 6) * LN + l]
@@ -1608,9 +1703,10 @@ def sadegh_1(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 2) * LN + l] + dt6 * (B[(BA + 2) * LN + l] + k)
             B[(BX + 2) * LN + l] = v
             B[(BT + 2) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 2) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 2) * LN + l] = B[(BA + 2) * LN + l] * keep + k * w
+            B[(BA + 2) * LN + l] = B[(BA + 2) * LN + l] + k * w
             B[(BT + 2) * LN + l] = B[(BX + 2) * LN + l] + c * k
         # the plant at the true pose: M qdd = tau - h (th: the 15 parameter rows of _lanes_common._theta)
         th = (B[(BI + R_TH + 0) * LN + l], B[(BI + R_TH + 1) * LN + l], B[(BI + R_TH + 2) * LN + l],
@@ -1626,9 +1722,10 @@ def sadegh_1(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 0) * LN + l] + dt6 * (B[(BA + 0) * LN + l] + k)
             B[(BX + 0) * LN + l] = v
             B[(BT + 0) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 0) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 0) * LN + l] = B[(BA + 0) * LN + l] * keep + k * w
+            B[(BA + 0) * LN + l] = B[(BA + 0) * LN + l] + k * w
             B[(BT + 0) * LN + l] = B[(BX + 0) * LN + l] + c * k
         # state 1
         k = acc[0]
@@ -1636,15 +1733,21 @@ def sadegh_1(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 1) * LN + l] + dt6 * (B[(BA + 1) * LN + l] + k)
             B[(BX + 1) * LN + l] = v
             B[(BT + 1) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 1) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 1) * LN + l] = B[(BA + 1) * LN + l] * keep + k * w
+            B[(BA + 1) * LN + l] = B[(BA + 1) * LN + l] + k * w
             B[(BT + 1) * LN + l] = B[(BX + 1) * LN + l] + c * k
         # a torque (at every stage) or an updated state out of bounds or not finite, or an angle out
         # of the reduction's range: the lane leaves the lanes
-        ok = (abs(ta0) <= xmax)
+        # (the largest magnitude of the torques and, with final, the updated states, ordered by its bits:
+        # as integers they order |v| as the doubles do, NaN above inf; against xmax's (> 0) that is
+        # exactly not (|v| <= xmax) for some v, an operation fewer per value than that compare)
+        vt = f64_bits(ta0) & ABS_BITS
+        if final:
+            vt = max(vt, vbig)
         flag = B[(BO + O_STICKY) * LN + l]
-        B[(BO + O_STICKY) * LN + l] = flag if ok & (not big) & (not bad) else 1.0
+        B[(BO + O_STICKY) * LN + l] = flag if (vt <= f64_bits(xmax)) & (not big) else 1.0
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -1654,12 +1757,11 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
     nb.literally(grav_on)
     nb.literally(fric_on)
     nb.literally(final)
-    # ACC = k (first stage) or ACC + 2 k, as products (exact: 0 * a + k, 1 * a + 2 * k) so that
-    # the lane loop carries no branch
-    keep = 0.0 if first else 1.0
+    # ACC = k1 + 2 k2 + 2 k3 as ACC + w k (w = 1 first, 2 after; exact): the final update resets
+    # ACC to zero (and the block starts at zero), so the lane loop carries no branch
     w = 1.0 if first else 2.0
     for l in range(LN):
-        bad = False
+        vbig = 0
         xmax = B[(BI + R_XMAX) * LN + l]
         q0 = B[(BT + 0) * LN + l]
         qd0 = B[(BT + 2) * LN + l]
@@ -1668,11 +1770,14 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
         q = (q0, q1, 0.0)
         qd = (qd0, qd1, 0.0)
         cp, sp, cph, big = _trig(2, grav_on, q)
-        ceps = B[(BI + R_CEPS) * LN + l]
-        tq0 = tanh_branchless(qd0 / ceps)
-        tq1 = tanh_branchless(qd1 / ceps)
+        iceps2 = 2.0 / B[(BI + R_CEPS) * LN + l]
+        tq0 = tanh_of_half(qd0 * iceps2)
+        tq1 = tanh_of_half(qd1 * iceps2)
         tq = (tq0, tq1, 0.0)
-        pid = B[(BI + R_G + 17) * LN + l] > 0.5
+        # the outer law: PID on the error, or I-PD (eq. 5.13), which is the PID law with r = rd = 0
+        # in its terms (exact but for the sign of a zero: kp (0 - q) + ki xi + kd (0 - qd) = ki xi - kp q
+        # - kd qd), so r and rd enter scaled by pidf = 1 or 0 (a finite reference)
+        pidf = 1.0 if B[(BI + R_G + 17) * LN + l] > 0.5 else 0.0
         # joint 0: outer laws of plant and model (PID or I-PD), model following
         r0 = B[(BI + R_R + 0) * LN + l]
         rd = B[(BI + R_RD + 0) * LN + l]
@@ -1683,25 +1788,25 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
         xim = B[(BT + 6) * LN + l]
         qm = B[(BT + 8) * LN + l]
         qdm0 = B[(BT + 10) * LN + l]
-        u_pid = kp * (r0 - q0) + ki * xi + kd * (rd - qd0)
-        u_ipd = ki * xi - kp * q0 - kd * qd0
-        u0 = u_pid if pid else u_ipd
-        u_pid = kp * (r0 - qm) + ki * xim + kd * (rd - qdm0)
-        u_ipd = ki * xim - kp * qm - kd * qdm0
-        um = u_pid if pid else u_ipd
-        e0 = q0 - qm
-        ed = qd0 - qdm0
-        y0 = -(ed + B[(BI + R_G + 10) * LN + l] * e0)
-        t0 = -B[(BI + R_G + 6) * LN + l] * e0 - B[(BI + R_G + 8) * LN + l] * ed
+        ru = r0 * pidf
+        rdu = rd * pidf
+        u0 = kp * (ru - q0) + ki * xi + kd * (rdu - qd0)
+        um = kp * (ru - qm) + ki * xim + kd * (rdu - qdm0)
+        # the tracking error negated (en = -e exactly): y = -(ed + lam e), t = -F_p e - F_v ed
+        en0 = qm - q0
+        edn = qdm0 - qd0
+        y0 = edn + B[(BI + R_G + 10) * LN + l] * en0
+        t0 = B[(BI + R_G + 6) * LN + l] * en0 + B[(BI + R_G + 8) * LN + l] * edn
         # state 8
         k = qdm0
         if final:
             v = B[(BX + 8) * LN + l] + dt6 * (B[(BA + 8) * LN + l] + k)
             B[(BX + 8) * LN + l] = v
             B[(BT + 8) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 8) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 8) * LN + l] = B[(BA + 8) * LN + l] * keep + k * w
+            B[(BA + 8) * LN + l] = B[(BA + 8) * LN + l] + k * w
             B[(BT + 8) * LN + l] = B[(BX + 8) * LN + l] + c * k
         # state 10
         k = um
@@ -1709,9 +1814,10 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 10) * LN + l] + dt6 * (B[(BA + 10) * LN + l] + k)
             B[(BX + 10) * LN + l] = v
             B[(BT + 10) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 10) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 10) * LN + l] = B[(BA + 10) * LN + l] * keep + k * w
+            B[(BA + 10) * LN + l] = B[(BA + 10) * LN + l] + k * w
             B[(BT + 10) * LN + l] = B[(BX + 10) * LN + l] + c * k
         # state 6
         k = r0 - qm
@@ -1719,9 +1825,10 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 6) * LN + l] + dt6 * (B[(BA + 6) * LN + l] + k)
             B[(BX + 6) * LN + l] = v
             B[(BT + 6) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 6) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 6) * LN + l] = B[(BA + 6) * LN + l] * keep + k * w
+            B[(BA + 6) * LN + l] = B[(BA + 6) * LN + l] + k * w
             B[(BT + 6) * LN + l] = B[(BX + 6) * LN + l] + c * k
         # joint 1: outer laws of plant and model (PID or I-PD), model following
         r1 = B[(BI + R_R + 1) * LN + l]
@@ -1733,25 +1840,25 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
         xim = B[(BT + 7) * LN + l]
         qm = B[(BT + 9) * LN + l]
         qdm1 = B[(BT + 11) * LN + l]
-        u_pid = kp * (r1 - q1) + ki * xi + kd * (rd - qd1)
-        u_ipd = ki * xi - kp * q1 - kd * qd1
-        u1 = u_pid if pid else u_ipd
-        u_pid = kp * (r1 - qm) + ki * xim + kd * (rd - qdm1)
-        u_ipd = ki * xim - kp * qm - kd * qdm1
-        um = u_pid if pid else u_ipd
-        e1 = q1 - qm
-        ed = qd1 - qdm1
-        y1 = -(ed + B[(BI + R_G + 11) * LN + l] * e1)
-        t1 = -B[(BI + R_G + 7) * LN + l] * e1 - B[(BI + R_G + 9) * LN + l] * ed
+        ru = r1 * pidf
+        rdu = rd * pidf
+        u1 = kp * (ru - q1) + ki * xi + kd * (rdu - qd1)
+        um = kp * (ru - qm) + ki * xim + kd * (rdu - qdm1)
+        # the tracking error negated (en = -e exactly): y = -(ed + lam e), t = -F_p e - F_v ed
+        en1 = qm - q1
+        edn = qdm1 - qd1
+        y1 = edn + B[(BI + R_G + 11) * LN + l] * en1
+        t1 = B[(BI + R_G + 7) * LN + l] * en1 + B[(BI + R_G + 9) * LN + l] * edn
         # state 9
         k = qdm1
         if final:
             v = B[(BX + 9) * LN + l] + dt6 * (B[(BA + 9) * LN + l] + k)
             B[(BX + 9) * LN + l] = v
             B[(BT + 9) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 9) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 9) * LN + l] = B[(BA + 9) * LN + l] * keep + k * w
+            B[(BA + 9) * LN + l] = B[(BA + 9) * LN + l] + k * w
             B[(BT + 9) * LN + l] = B[(BX + 9) * LN + l] + c * k
         # state 11
         k = um
@@ -1759,9 +1866,10 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 11) * LN + l] + dt6 * (B[(BA + 11) * LN + l] + k)
             B[(BX + 11) * LN + l] = v
             B[(BT + 11) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 11) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 11) * LN + l] = B[(BA + 11) * LN + l] * keep + k * w
+            B[(BA + 11) * LN + l] = B[(BA + 11) * LN + l] + k * w
             B[(BT + 11) * LN + l] = B[(BX + 11) * LN + l] + c * k
         # state 7
         k = r1 - qm
@@ -1769,11 +1877,12 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 7) * LN + l] + dt6 * (B[(BA + 7) * LN + l] + k)
             B[(BX + 7) * LN + l] = v
             B[(BT + 7) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 7) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 7) * LN + l] = B[(BA + 7) * LN + l] * keep + k * w
+            B[(BA + 7) * LN + l] = B[(BA + 7) * LN + l] + k * w
             B[(BT + 7) * LN + l] = B[(BX + 7) * LN + l] + c * k
-        enorm = e0 * e0 + e1 * e1
+        enorm = en0 * en0 + en1 * en1
         frozen = False
         sig = 0.0
         proj = False
@@ -1794,11 +1903,9 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
         ph1 = ph0 + qd1
         va0 = qdm0
         va1 = va0 + qdm1
-        s0 = 0.0
-        s1 = 0.0
         # inertia column (0, 0)
         th = B[(BT + 12) * LN + l]
-        s0 += aa0 * th
+        s0 = aa0 * th
         rate = B[(BI + R_G + 20) * LN + l] * (aa0 * Y0)
         if robust:
             rate = rate - sig * (th - B[(BI + R_G + 47) * LN + l])
@@ -1812,16 +1919,17 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 12) * LN + l] = v
             B[(BT + 12) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 12) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 12) * LN + l] = B[(BA + 12) * LN + l] * keep + rate * w
+            B[(BA + 12) * LN + l] = B[(BA + 12) * LN + l] + rate * w
             B[(BT + 12) * LN + l] = B[(BX + 12) * LN + l] + c * rate
         # inertia column (0, 1)
         th = B[(BT + 13) * LN + l]
         wj = cp[0] * aa1 + sp[0] * ph1 * va1
         wk = cp[0] * aa0 - sp[0] * ph0 * va0
         s0 += wj * th
-        s1 += wk * th
+        s1 = wk * th
         rate = B[(BI + R_G + 21) * LN + l] * (wj * Y0 + wk * Y1)
         if robust:
             rate = rate - sig * (th - B[(BI + R_G + 48) * LN + l])
@@ -1835,9 +1943,10 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 13) * LN + l] = v
             B[(BT + 13) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 13) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 13) * LN + l] = B[(BA + 13) * LN + l] * keep + rate * w
+            B[(BA + 13) * LN + l] = B[(BA + 13) * LN + l] + rate * w
             B[(BT + 13) * LN + l] = B[(BX + 13) * LN + l] + c * rate
         # inertia column (1, 1)
         th = B[(BT + 14) * LN + l]
@@ -1855,9 +1964,10 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 14) * LN + l] = v
             B[(BT + 14) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 14) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 14) * LN + l] = B[(BA + 14) * LN + l] * keep + rate * w
+            B[(BA + 14) * LN + l] = B[(BA + 14) * LN + l] + rate * w
             B[(BT + 14) * LN + l] = B[(BX + 14) * LN + l] + c * rate
         grav = B[(BI + R_GRAV) * LN + l]
         # gravity column 0
@@ -1877,9 +1987,10 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 15) * LN + l] = v
             B[(BT + 15) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 15) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 15) * LN + l] = B[(BA + 15) * LN + l] * keep + rate * w
+            B[(BA + 15) * LN + l] = B[(BA + 15) * LN + l] + rate * w
             B[(BT + 15) * LN + l] = B[(BX + 15) * LN + l] + c * rate
         # gravity column 1
         wg = grav * cph[1]
@@ -1898,13 +2009,13 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 16) * LN + l] = v
             B[(BT + 16) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 16) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 16) * LN + l] = B[(BA + 16) * LN + l] * keep + rate * w
+            B[(BA + 16) * LN + l] = B[(BA + 16) * LN + l] + rate * w
             B[(BT + 16) * LN + l] = B[(BX + 16) * LN + l] + c * rate
-        acc = 0.0
         # joint 1: T^T of the absolute sums, viscous and Coulomb columns
-        acc += s1
+        acc = s1
         thv = B[(BT + 18) * LN + l]
         thc = B[(BT + 20) * LN + l]
         t1 += acc + qd1 * thv + tq1 * thc
@@ -1922,9 +2033,10 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 18) * LN + l] = v
             B[(BT + 18) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 18) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 18) * LN + l] = B[(BA + 18) * LN + l] * keep + rate * w
+            B[(BA + 18) * LN + l] = B[(BA + 18) * LN + l] + rate * w
             B[(BT + 18) * LN + l] = B[(BX + 18) * LN + l] + c * rate
         th = thc
         rate = B[(BI + R_G + 28) * LN + l] * (tq1 * y1)
@@ -1940,9 +2052,10 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 20) * LN + l] = v
             B[(BT + 20) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 20) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 20) * LN + l] = B[(BA + 20) * LN + l] * keep + rate * w
+            B[(BA + 20) * LN + l] = B[(BA + 20) * LN + l] + rate * w
             B[(BT + 20) * LN + l] = B[(BX + 20) * LN + l] + c * rate
         # joint 0: T^T of the absolute sums, viscous and Coulomb columns
         acc += s0
@@ -1963,9 +2076,10 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 17) * LN + l] = v
             B[(BT + 17) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 17) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 17) * LN + l] = B[(BA + 17) * LN + l] * keep + rate * w
+            B[(BA + 17) * LN + l] = B[(BA + 17) * LN + l] + rate * w
             B[(BT + 17) * LN + l] = B[(BX + 17) * LN + l] + c * rate
         th = thc
         rate = B[(BI + R_G + 27) * LN + l] * (tq0 * y0)
@@ -1981,9 +2095,10 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 19) * LN + l] = v
             B[(BT + 19) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 19) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 19) * LN + l] = B[(BA + 19) * LN + l] * keep + rate * w
+            B[(BA + 19) * LN + l] = B[(BA + 19) * LN + l] + rate * w
             B[(BT + 19) * LN + l] = B[(BX + 19) * LN + l] + c * rate
         # joint 0: actuator limit, integrator
         tmax = B[(BI + R_G + 12) * LN + l]
@@ -1995,9 +2110,10 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 4) * LN + l] + dt6 * (B[(BA + 4) * LN + l] + k)
             B[(BX + 4) * LN + l] = v
             B[(BT + 4) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 4) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 4) * LN + l] = B[(BA + 4) * LN + l] * keep + k * w
+            B[(BA + 4) * LN + l] = B[(BA + 4) * LN + l] + k * w
             B[(BT + 4) * LN + l] = B[(BX + 4) * LN + l] + c * k
         # joint 1: actuator limit, integrator
         tmax = B[(BI + R_G + 13) * LN + l]
@@ -2009,9 +2125,10 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 5) * LN + l] + dt6 * (B[(BA + 5) * LN + l] + k)
             B[(BX + 5) * LN + l] = v
             B[(BT + 5) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 5) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 5) * LN + l] = B[(BA + 5) * LN + l] * keep + k * w
+            B[(BA + 5) * LN + l] = B[(BA + 5) * LN + l] + k * w
             B[(BT + 5) * LN + l] = B[(BX + 5) * LN + l] + c * k
         # the plant at the true pose: M qdd = tau - h (th: the 15 parameter rows of _lanes_common._theta)
         th = (B[(BI + R_TH + 0) * LN + l], B[(BI + R_TH + 1) * LN + l], B[(BI + R_TH + 2) * LN + l],
@@ -2027,9 +2144,10 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 0) * LN + l] + dt6 * (B[(BA + 0) * LN + l] + k)
             B[(BX + 0) * LN + l] = v
             B[(BT + 0) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 0) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 0) * LN + l] = B[(BA + 0) * LN + l] * keep + k * w
+            B[(BA + 0) * LN + l] = B[(BA + 0) * LN + l] + k * w
             B[(BT + 0) * LN + l] = B[(BX + 0) * LN + l] + c * k
         # state 2
         k = acc[0]
@@ -2037,9 +2155,10 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 2) * LN + l] + dt6 * (B[(BA + 2) * LN + l] + k)
             B[(BX + 2) * LN + l] = v
             B[(BT + 2) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 2) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 2) * LN + l] = B[(BA + 2) * LN + l] * keep + k * w
+            B[(BA + 2) * LN + l] = B[(BA + 2) * LN + l] + k * w
             B[(BT + 2) * LN + l] = B[(BX + 2) * LN + l] + c * k
         # state 1
         k = qd1
@@ -2047,9 +2166,10 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 1) * LN + l] + dt6 * (B[(BA + 1) * LN + l] + k)
             B[(BX + 1) * LN + l] = v
             B[(BT + 1) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 1) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 1) * LN + l] = B[(BA + 1) * LN + l] * keep + k * w
+            B[(BA + 1) * LN + l] = B[(BA + 1) * LN + l] + k * w
             B[(BT + 1) * LN + l] = B[(BX + 1) * LN + l] + c * k
         # state 3
         k = acc[1]
@@ -2057,15 +2177,22 @@ def sadegh_2(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 3) * LN + l] + dt6 * (B[(BA + 3) * LN + l] + k)
             B[(BX + 3) * LN + l] = v
             B[(BT + 3) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 3) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 3) * LN + l] = B[(BA + 3) * LN + l] * keep + k * w
+            B[(BA + 3) * LN + l] = B[(BA + 3) * LN + l] + k * w
             B[(BT + 3) * LN + l] = B[(BX + 3) * LN + l] + c * k
         # a torque (at every stage) or an updated state out of bounds or not finite, or an angle out
         # of the reduction's range: the lane leaves the lanes
-        ok = (abs(ta0) <= xmax) & (abs(ta1) <= xmax)
+        # (the largest magnitude of the torques and, with final, the updated states, ordered by its bits:
+        # as integers they order |v| as the doubles do, NaN above inf; against xmax's (> 0) that is
+        # exactly not (|v| <= xmax) for some v, an operation fewer per value than that compare)
+        vt = f64_bits(ta0) & ABS_BITS
+        vt = max(vt, f64_bits(ta1) & ABS_BITS)
+        if final:
+            vt = max(vt, vbig)
         flag = B[(BO + O_STICKY) * LN + l]
-        B[(BO + O_STICKY) * LN + l] = flag if ok & (not big) & (not bad) else 1.0
+        B[(BO + O_STICKY) * LN + l] = flag if (vt <= f64_bits(xmax)) & (not big) else 1.0
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -2075,12 +2202,11 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
     nb.literally(grav_on)
     nb.literally(fric_on)
     nb.literally(final)
-    # ACC = k (first stage) or ACC + 2 k, as products (exact: 0 * a + k, 1 * a + 2 * k) so that
-    # the lane loop carries no branch
-    keep = 0.0 if first else 1.0
+    # ACC = k1 + 2 k2 + 2 k3 as ACC + w k (w = 1 first, 2 after; exact): the final update resets
+    # ACC to zero (and the block starts at zero), so the lane loop carries no branch
     w = 1.0 if first else 2.0
     for l in range(LN):
-        bad = False
+        vbig = 0
         xmax = B[(BI + R_XMAX) * LN + l]
         q0 = B[(BT + 0) * LN + l]
         qd0 = B[(BT + 3) * LN + l]
@@ -2091,12 +2217,15 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
         q = (q0, q1, q2)
         qd = (qd0, qd1, qd2)
         cp, sp, cph, big = _trig(3, grav_on, q)
-        ceps = B[(BI + R_CEPS) * LN + l]
-        tq0 = tanh_branchless(qd0 / ceps)
-        tq1 = tanh_branchless(qd1 / ceps)
-        tq2 = tanh_branchless(qd2 / ceps)
+        iceps2 = 2.0 / B[(BI + R_CEPS) * LN + l]
+        tq0 = tanh_of_half(qd0 * iceps2)
+        tq1 = tanh_of_half(qd1 * iceps2)
+        tq2 = tanh_of_half(qd2 * iceps2)
         tq = (tq0, tq1, tq2)
-        pid = B[(BI + R_G + 24) * LN + l] > 0.5
+        # the outer law: PID on the error, or I-PD (eq. 5.13), which is the PID law with r = rd = 0
+        # in its terms (exact but for the sign of a zero: kp (0 - q) + ki xi + kd (0 - qd) = ki xi - kp q
+        # - kd qd), so r and rd enter scaled by pidf = 1 or 0 (a finite reference)
+        pidf = 1.0 if B[(BI + R_G + 24) * LN + l] > 0.5 else 0.0
         # joint 0: outer laws of plant and model (PID or I-PD), model following
         r0 = B[(BI + R_R + 0) * LN + l]
         rd = B[(BI + R_RD + 0) * LN + l]
@@ -2107,25 +2236,25 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
         xim = B[(BT + 9) * LN + l]
         qm = B[(BT + 12) * LN + l]
         qdm0 = B[(BT + 15) * LN + l]
-        u_pid = kp * (r0 - q0) + ki * xi + kd * (rd - qd0)
-        u_ipd = ki * xi - kp * q0 - kd * qd0
-        u0 = u_pid if pid else u_ipd
-        u_pid = kp * (r0 - qm) + ki * xim + kd * (rd - qdm0)
-        u_ipd = ki * xim - kp * qm - kd * qdm0
-        um = u_pid if pid else u_ipd
-        e0 = q0 - qm
-        ed = qd0 - qdm0
-        y0 = -(ed + B[(BI + R_G + 15) * LN + l] * e0)
-        t0 = -B[(BI + R_G + 9) * LN + l] * e0 - B[(BI + R_G + 12) * LN + l] * ed
+        ru = r0 * pidf
+        rdu = rd * pidf
+        u0 = kp * (ru - q0) + ki * xi + kd * (rdu - qd0)
+        um = kp * (ru - qm) + ki * xim + kd * (rdu - qdm0)
+        # the tracking error negated (en = -e exactly): y = -(ed + lam e), t = -F_p e - F_v ed
+        en0 = qm - q0
+        edn = qdm0 - qd0
+        y0 = edn + B[(BI + R_G + 15) * LN + l] * en0
+        t0 = B[(BI + R_G + 9) * LN + l] * en0 + B[(BI + R_G + 12) * LN + l] * edn
         # state 12
         k = qdm0
         if final:
             v = B[(BX + 12) * LN + l] + dt6 * (B[(BA + 12) * LN + l] + k)
             B[(BX + 12) * LN + l] = v
             B[(BT + 12) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 12) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 12) * LN + l] = B[(BA + 12) * LN + l] * keep + k * w
+            B[(BA + 12) * LN + l] = B[(BA + 12) * LN + l] + k * w
             B[(BT + 12) * LN + l] = B[(BX + 12) * LN + l] + c * k
         # state 15
         k = um
@@ -2133,9 +2262,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 15) * LN + l] + dt6 * (B[(BA + 15) * LN + l] + k)
             B[(BX + 15) * LN + l] = v
             B[(BT + 15) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 15) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 15) * LN + l] = B[(BA + 15) * LN + l] * keep + k * w
+            B[(BA + 15) * LN + l] = B[(BA + 15) * LN + l] + k * w
             B[(BT + 15) * LN + l] = B[(BX + 15) * LN + l] + c * k
         # state 9
         k = r0 - qm
@@ -2143,9 +2273,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 9) * LN + l] + dt6 * (B[(BA + 9) * LN + l] + k)
             B[(BX + 9) * LN + l] = v
             B[(BT + 9) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 9) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 9) * LN + l] = B[(BA + 9) * LN + l] * keep + k * w
+            B[(BA + 9) * LN + l] = B[(BA + 9) * LN + l] + k * w
             B[(BT + 9) * LN + l] = B[(BX + 9) * LN + l] + c * k
         # joint 1: outer laws of plant and model (PID or I-PD), model following
         r1 = B[(BI + R_R + 1) * LN + l]
@@ -2157,25 +2288,25 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
         xim = B[(BT + 10) * LN + l]
         qm = B[(BT + 13) * LN + l]
         qdm1 = B[(BT + 16) * LN + l]
-        u_pid = kp * (r1 - q1) + ki * xi + kd * (rd - qd1)
-        u_ipd = ki * xi - kp * q1 - kd * qd1
-        u1 = u_pid if pid else u_ipd
-        u_pid = kp * (r1 - qm) + ki * xim + kd * (rd - qdm1)
-        u_ipd = ki * xim - kp * qm - kd * qdm1
-        um = u_pid if pid else u_ipd
-        e1 = q1 - qm
-        ed = qd1 - qdm1
-        y1 = -(ed + B[(BI + R_G + 16) * LN + l] * e1)
-        t1 = -B[(BI + R_G + 10) * LN + l] * e1 - B[(BI + R_G + 13) * LN + l] * ed
+        ru = r1 * pidf
+        rdu = rd * pidf
+        u1 = kp * (ru - q1) + ki * xi + kd * (rdu - qd1)
+        um = kp * (ru - qm) + ki * xim + kd * (rdu - qdm1)
+        # the tracking error negated (en = -e exactly): y = -(ed + lam e), t = -F_p e - F_v ed
+        en1 = qm - q1
+        edn = qdm1 - qd1
+        y1 = edn + B[(BI + R_G + 16) * LN + l] * en1
+        t1 = B[(BI + R_G + 10) * LN + l] * en1 + B[(BI + R_G + 13) * LN + l] * edn
         # state 13
         k = qdm1
         if final:
             v = B[(BX + 13) * LN + l] + dt6 * (B[(BA + 13) * LN + l] + k)
             B[(BX + 13) * LN + l] = v
             B[(BT + 13) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 13) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 13) * LN + l] = B[(BA + 13) * LN + l] * keep + k * w
+            B[(BA + 13) * LN + l] = B[(BA + 13) * LN + l] + k * w
             B[(BT + 13) * LN + l] = B[(BX + 13) * LN + l] + c * k
         # state 16
         k = um
@@ -2183,9 +2314,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 16) * LN + l] + dt6 * (B[(BA + 16) * LN + l] + k)
             B[(BX + 16) * LN + l] = v
             B[(BT + 16) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 16) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 16) * LN + l] = B[(BA + 16) * LN + l] * keep + k * w
+            B[(BA + 16) * LN + l] = B[(BA + 16) * LN + l] + k * w
             B[(BT + 16) * LN + l] = B[(BX + 16) * LN + l] + c * k
         # state 10
         k = r1 - qm
@@ -2193,9 +2325,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 10) * LN + l] + dt6 * (B[(BA + 10) * LN + l] + k)
             B[(BX + 10) * LN + l] = v
             B[(BT + 10) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 10) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 10) * LN + l] = B[(BA + 10) * LN + l] * keep + k * w
+            B[(BA + 10) * LN + l] = B[(BA + 10) * LN + l] + k * w
             B[(BT + 10) * LN + l] = B[(BX + 10) * LN + l] + c * k
         # joint 2: outer laws of plant and model (PID or I-PD), model following
         r2 = B[(BI + R_R + 2) * LN + l]
@@ -2207,25 +2340,25 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
         xim = B[(BT + 11) * LN + l]
         qm = B[(BT + 14) * LN + l]
         qdm2 = B[(BT + 17) * LN + l]
-        u_pid = kp * (r2 - q2) + ki * xi + kd * (rd - qd2)
-        u_ipd = ki * xi - kp * q2 - kd * qd2
-        u2 = u_pid if pid else u_ipd
-        u_pid = kp * (r2 - qm) + ki * xim + kd * (rd - qdm2)
-        u_ipd = ki * xim - kp * qm - kd * qdm2
-        um = u_pid if pid else u_ipd
-        e2 = q2 - qm
-        ed = qd2 - qdm2
-        y2 = -(ed + B[(BI + R_G + 17) * LN + l] * e2)
-        t2 = -B[(BI + R_G + 11) * LN + l] * e2 - B[(BI + R_G + 14) * LN + l] * ed
+        ru = r2 * pidf
+        rdu = rd * pidf
+        u2 = kp * (ru - q2) + ki * xi + kd * (rdu - qd2)
+        um = kp * (ru - qm) + ki * xim + kd * (rdu - qdm2)
+        # the tracking error negated (en = -e exactly): y = -(ed + lam e), t = -F_p e - F_v ed
+        en2 = qm - q2
+        edn = qdm2 - qd2
+        y2 = edn + B[(BI + R_G + 17) * LN + l] * en2
+        t2 = B[(BI + R_G + 11) * LN + l] * en2 + B[(BI + R_G + 14) * LN + l] * edn
         # state 14
         k = qdm2
         if final:
             v = B[(BX + 14) * LN + l] + dt6 * (B[(BA + 14) * LN + l] + k)
             B[(BX + 14) * LN + l] = v
             B[(BT + 14) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 14) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 14) * LN + l] = B[(BA + 14) * LN + l] * keep + k * w
+            B[(BA + 14) * LN + l] = B[(BA + 14) * LN + l] + k * w
             B[(BT + 14) * LN + l] = B[(BX + 14) * LN + l] + c * k
         # state 17
         k = um
@@ -2233,9 +2366,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 17) * LN + l] + dt6 * (B[(BA + 17) * LN + l] + k)
             B[(BX + 17) * LN + l] = v
             B[(BT + 17) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 17) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 17) * LN + l] = B[(BA + 17) * LN + l] * keep + k * w
+            B[(BA + 17) * LN + l] = B[(BA + 17) * LN + l] + k * w
             B[(BT + 17) * LN + l] = B[(BX + 17) * LN + l] + c * k
         # state 11
         k = r2 - qm
@@ -2243,11 +2377,12 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 11) * LN + l] + dt6 * (B[(BA + 11) * LN + l] + k)
             B[(BX + 11) * LN + l] = v
             B[(BT + 11) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 11) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 11) * LN + l] = B[(BA + 11) * LN + l] * keep + k * w
+            B[(BA + 11) * LN + l] = B[(BA + 11) * LN + l] + k * w
             B[(BT + 11) * LN + l] = B[(BX + 11) * LN + l] + c * k
-        enorm = e0 * e0 + e1 * e1 + e2 * e2
+        enorm = en0 * en0 + en1 * en1 + en2 * en2
         frozen = False
         sig = 0.0
         proj = False
@@ -2272,12 +2407,9 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
         va0 = qdm0
         va1 = va0 + qdm1
         va2 = va1 + qdm2
-        s0 = 0.0
-        s1 = 0.0
-        s2 = 0.0
         # inertia column (0, 0)
         th = B[(BT + 18) * LN + l]
-        s0 += aa0 * th
+        s0 = aa0 * th
         rate = B[(BI + R_G + 27) * LN + l] * (aa0 * Y0)
         if robust:
             rate = rate - sig * (th - B[(BI + R_G + 99) * LN + l])
@@ -2291,16 +2423,17 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 18) * LN + l] = v
             B[(BT + 18) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 18) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 18) * LN + l] = B[(BA + 18) * LN + l] * keep + rate * w
+            B[(BA + 18) * LN + l] = B[(BA + 18) * LN + l] + rate * w
             B[(BT + 18) * LN + l] = B[(BX + 18) * LN + l] + c * rate
         # inertia column (0, 1)
         th = B[(BT + 19) * LN + l]
         wj = cp[0] * aa1 + sp[0] * ph1 * va1
         wk = cp[0] * aa0 - sp[0] * ph0 * va0
         s0 += wj * th
-        s1 += wk * th
+        s1 = wk * th
         rate = B[(BI + R_G + 28) * LN + l] * (wj * Y0 + wk * Y1)
         if robust:
             rate = rate - sig * (th - B[(BI + R_G + 100) * LN + l])
@@ -2314,16 +2447,17 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 19) * LN + l] = v
             B[(BT + 19) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 19) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 19) * LN + l] = B[(BA + 19) * LN + l] * keep + rate * w
+            B[(BA + 19) * LN + l] = B[(BA + 19) * LN + l] + rate * w
             B[(BT + 19) * LN + l] = B[(BX + 19) * LN + l] + c * rate
         # inertia column (0, 2)
         th = B[(BT + 20) * LN + l]
         wj = cp[1] * aa2 + sp[1] * ph2 * va2
         wk = cp[1] * aa0 - sp[1] * ph0 * va0
         s0 += wj * th
-        s2 += wk * th
+        s2 = wk * th
         rate = B[(BI + R_G + 29) * LN + l] * (wj * Y0 + wk * Y2)
         if robust:
             rate = rate - sig * (th - B[(BI + R_G + 101) * LN + l])
@@ -2337,9 +2471,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 20) * LN + l] = v
             B[(BT + 20) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 20) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 20) * LN + l] = B[(BA + 20) * LN + l] * keep + rate * w
+            B[(BA + 20) * LN + l] = B[(BA + 20) * LN + l] + rate * w
             B[(BT + 20) * LN + l] = B[(BX + 20) * LN + l] + c * rate
         # inertia column (1, 1)
         th = B[(BT + 21) * LN + l]
@@ -2357,9 +2492,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 21) * LN + l] = v
             B[(BT + 21) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 21) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 21) * LN + l] = B[(BA + 21) * LN + l] * keep + rate * w
+            B[(BA + 21) * LN + l] = B[(BA + 21) * LN + l] + rate * w
             B[(BT + 21) * LN + l] = B[(BX + 21) * LN + l] + c * rate
         # inertia column (1, 2)
         th = B[(BT + 22) * LN + l]
@@ -2380,9 +2516,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 22) * LN + l] = v
             B[(BT + 22) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 22) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 22) * LN + l] = B[(BA + 22) * LN + l] * keep + rate * w
+            B[(BA + 22) * LN + l] = B[(BA + 22) * LN + l] + rate * w
             B[(BT + 22) * LN + l] = B[(BX + 22) * LN + l] + c * rate
         # inertia column (2, 2)
         th = B[(BT + 23) * LN + l]
@@ -2400,9 +2537,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 23) * LN + l] = v
             B[(BT + 23) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 23) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 23) * LN + l] = B[(BA + 23) * LN + l] * keep + rate * w
+            B[(BA + 23) * LN + l] = B[(BA + 23) * LN + l] + rate * w
             B[(BT + 23) * LN + l] = B[(BX + 23) * LN + l] + c * rate
         grav = B[(BI + R_GRAV) * LN + l]
         # gravity column 0
@@ -2422,9 +2560,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 24) * LN + l] = v
             B[(BT + 24) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 24) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 24) * LN + l] = B[(BA + 24) * LN + l] * keep + rate * w
+            B[(BA + 24) * LN + l] = B[(BA + 24) * LN + l] + rate * w
             B[(BT + 24) * LN + l] = B[(BX + 24) * LN + l] + c * rate
         # gravity column 1
         wg = grav * cph[1]
@@ -2443,9 +2582,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 25) * LN + l] = v
             B[(BT + 25) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 25) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 25) * LN + l] = B[(BA + 25) * LN + l] * keep + rate * w
+            B[(BA + 25) * LN + l] = B[(BA + 25) * LN + l] + rate * w
             B[(BT + 25) * LN + l] = B[(BX + 25) * LN + l] + c * rate
         # gravity column 2
         wg = grav * cph[2]
@@ -2464,13 +2604,13 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 26) * LN + l] = v
             B[(BT + 26) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 26) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 26) * LN + l] = B[(BA + 26) * LN + l] * keep + rate * w
+            B[(BA + 26) * LN + l] = B[(BA + 26) * LN + l] + rate * w
             B[(BT + 26) * LN + l] = B[(BX + 26) * LN + l] + c * rate
-        acc = 0.0
         # joint 2: T^T of the absolute sums, viscous and Coulomb columns
-        acc += s2
+        acc = s2
         thv = B[(BT + 29) * LN + l]
         thc = B[(BT + 32) * LN + l]
         t2 += acc + qd2 * thv + tq2 * thc
@@ -2488,9 +2628,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 29) * LN + l] = v
             B[(BT + 29) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 29) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 29) * LN + l] = B[(BA + 29) * LN + l] * keep + rate * w
+            B[(BA + 29) * LN + l] = B[(BA + 29) * LN + l] + rate * w
             B[(BT + 29) * LN + l] = B[(BX + 29) * LN + l] + c * rate
         th = thc
         rate = B[(BI + R_G + 41) * LN + l] * (tq2 * y2)
@@ -2506,9 +2647,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 32) * LN + l] = v
             B[(BT + 32) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 32) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 32) * LN + l] = B[(BA + 32) * LN + l] * keep + rate * w
+            B[(BA + 32) * LN + l] = B[(BA + 32) * LN + l] + rate * w
             B[(BT + 32) * LN + l] = B[(BX + 32) * LN + l] + c * rate
         # joint 1: T^T of the absolute sums, viscous and Coulomb columns
         acc += s1
@@ -2529,9 +2671,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 28) * LN + l] = v
             B[(BT + 28) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 28) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 28) * LN + l] = B[(BA + 28) * LN + l] * keep + rate * w
+            B[(BA + 28) * LN + l] = B[(BA + 28) * LN + l] + rate * w
             B[(BT + 28) * LN + l] = B[(BX + 28) * LN + l] + c * rate
         th = thc
         rate = B[(BI + R_G + 40) * LN + l] * (tq1 * y1)
@@ -2547,9 +2690,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 31) * LN + l] = v
             B[(BT + 31) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 31) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 31) * LN + l] = B[(BA + 31) * LN + l] * keep + rate * w
+            B[(BA + 31) * LN + l] = B[(BA + 31) * LN + l] + rate * w
             B[(BT + 31) * LN + l] = B[(BX + 31) * LN + l] + c * rate
         # joint 0: T^T of the absolute sums, viscous and Coulomb columns
         acc += s0
@@ -2570,9 +2714,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 27) * LN + l] = v
             B[(BT + 27) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 27) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 27) * LN + l] = B[(BA + 27) * LN + l] * keep + rate * w
+            B[(BA + 27) * LN + l] = B[(BA + 27) * LN + l] + rate * w
             B[(BT + 27) * LN + l] = B[(BX + 27) * LN + l] + c * rate
         th = thc
         rate = B[(BI + R_G + 39) * LN + l] * (tq0 * y0)
@@ -2588,9 +2733,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
                 v = (hi if v > hi else (lo if v < lo else v)) if proj else v
             B[(BX + 30) * LN + l] = v
             B[(BT + 30) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 30) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 30) * LN + l] = B[(BA + 30) * LN + l] * keep + rate * w
+            B[(BA + 30) * LN + l] = B[(BA + 30) * LN + l] + rate * w
             B[(BT + 30) * LN + l] = B[(BX + 30) * LN + l] + c * rate
         # joint 0: actuator limit, integrator
         tmax = B[(BI + R_G + 18) * LN + l]
@@ -2602,9 +2748,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 6) * LN + l] + dt6 * (B[(BA + 6) * LN + l] + k)
             B[(BX + 6) * LN + l] = v
             B[(BT + 6) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 6) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 6) * LN + l] = B[(BA + 6) * LN + l] * keep + k * w
+            B[(BA + 6) * LN + l] = B[(BA + 6) * LN + l] + k * w
             B[(BT + 6) * LN + l] = B[(BX + 6) * LN + l] + c * k
         # joint 1: actuator limit, integrator
         tmax = B[(BI + R_G + 19) * LN + l]
@@ -2616,9 +2763,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 7) * LN + l] + dt6 * (B[(BA + 7) * LN + l] + k)
             B[(BX + 7) * LN + l] = v
             B[(BT + 7) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 7) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 7) * LN + l] = B[(BA + 7) * LN + l] * keep + k * w
+            B[(BA + 7) * LN + l] = B[(BA + 7) * LN + l] + k * w
             B[(BT + 7) * LN + l] = B[(BX + 7) * LN + l] + c * k
         # joint 2: actuator limit, integrator
         tmax = B[(BI + R_G + 20) * LN + l]
@@ -2630,9 +2778,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 8) * LN + l] + dt6 * (B[(BA + 8) * LN + l] + k)
             B[(BX + 8) * LN + l] = v
             B[(BT + 8) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 8) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 8) * LN + l] = B[(BA + 8) * LN + l] * keep + k * w
+            B[(BA + 8) * LN + l] = B[(BA + 8) * LN + l] + k * w
             B[(BT + 8) * LN + l] = B[(BX + 8) * LN + l] + c * k
         # the plant at the true pose: M qdd = tau - h (th: the 15 parameter rows of _lanes_common._theta)
         th = (B[(BI + R_TH + 0) * LN + l], B[(BI + R_TH + 1) * LN + l], B[(BI + R_TH + 2) * LN + l],
@@ -2648,9 +2797,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 0) * LN + l] + dt6 * (B[(BA + 0) * LN + l] + k)
             B[(BX + 0) * LN + l] = v
             B[(BT + 0) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 0) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 0) * LN + l] = B[(BA + 0) * LN + l] * keep + k * w
+            B[(BA + 0) * LN + l] = B[(BA + 0) * LN + l] + k * w
             B[(BT + 0) * LN + l] = B[(BX + 0) * LN + l] + c * k
         # state 3
         k = acc[0]
@@ -2658,9 +2808,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 3) * LN + l] + dt6 * (B[(BA + 3) * LN + l] + k)
             B[(BX + 3) * LN + l] = v
             B[(BT + 3) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 3) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 3) * LN + l] = B[(BA + 3) * LN + l] * keep + k * w
+            B[(BA + 3) * LN + l] = B[(BA + 3) * LN + l] + k * w
             B[(BT + 3) * LN + l] = B[(BX + 3) * LN + l] + c * k
         # state 1
         k = qd1
@@ -2668,9 +2819,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 1) * LN + l] + dt6 * (B[(BA + 1) * LN + l] + k)
             B[(BX + 1) * LN + l] = v
             B[(BT + 1) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 1) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 1) * LN + l] = B[(BA + 1) * LN + l] * keep + k * w
+            B[(BA + 1) * LN + l] = B[(BA + 1) * LN + l] + k * w
             B[(BT + 1) * LN + l] = B[(BX + 1) * LN + l] + c * k
         # state 4
         k = acc[1]
@@ -2678,9 +2830,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 4) * LN + l] + dt6 * (B[(BA + 4) * LN + l] + k)
             B[(BX + 4) * LN + l] = v
             B[(BT + 4) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 4) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 4) * LN + l] = B[(BA + 4) * LN + l] * keep + k * w
+            B[(BA + 4) * LN + l] = B[(BA + 4) * LN + l] + k * w
             B[(BT + 4) * LN + l] = B[(BX + 4) * LN + l] + c * k
         # state 2
         k = qd2
@@ -2688,9 +2841,10 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 2) * LN + l] + dt6 * (B[(BA + 2) * LN + l] + k)
             B[(BX + 2) * LN + l] = v
             B[(BT + 2) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 2) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 2) * LN + l] = B[(BA + 2) * LN + l] * keep + k * w
+            B[(BA + 2) * LN + l] = B[(BA + 2) * LN + l] + k * w
             B[(BT + 2) * LN + l] = B[(BX + 2) * LN + l] + c * k
         # state 5
         k = acc[2]
@@ -2698,12 +2852,20 @@ def sadegh_3(robust, grav_on, fric_on, final, B, first, c, dt6):
             v = B[(BX + 5) * LN + l] + dt6 * (B[(BA + 5) * LN + l] + k)
             B[(BX + 5) * LN + l] = v
             B[(BT + 5) * LN + l] = v
-            bad = bad | (not (abs(v) <= xmax))
+            B[(BA + 5) * LN + l] = 0.0
+            vbig = max(vbig, f64_bits(v) & ABS_BITS)
         else:
-            B[(BA + 5) * LN + l] = B[(BA + 5) * LN + l] * keep + k * w
+            B[(BA + 5) * LN + l] = B[(BA + 5) * LN + l] + k * w
             B[(BT + 5) * LN + l] = B[(BX + 5) * LN + l] + c * k
         # a torque (at every stage) or an updated state out of bounds or not finite, or an angle out
         # of the reduction's range: the lane leaves the lanes
-        ok = (abs(ta0) <= xmax) & (abs(ta1) <= xmax) & (abs(ta2) <= xmax)
+        # (the largest magnitude of the torques and, with final, the updated states, ordered by its bits:
+        # as integers they order |v| as the doubles do, NaN above inf; against xmax's (> 0) that is
+        # exactly not (|v| <= xmax) for some v, an operation fewer per value than that compare)
+        vt = f64_bits(ta0) & ABS_BITS
+        vt = max(vt, f64_bits(ta1) & ABS_BITS)
+        vt = max(vt, f64_bits(ta2) & ABS_BITS)
+        if final:
+            vt = max(vt, vbig)
         flag = B[(BO + O_STICKY) * LN + l]
-        B[(BO + O_STICKY) * LN + l] = flag if ok & (not big) & (not bad) else 1.0
+        B[(BO + O_STICKY) * LN + l] = flag if (vt <= f64_bits(xmax)) & (not big) else 1.0
