@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from robomech.control.blocks import (ArmPlant, Constant, Gain, Integrator, Reference, Sampled, UnitDelay,
-                                     closed_loop, hybrid_controller, pid_controller)
+from robomech.control.blocks import (ArmPlant, Constant, Gain, Integrator, Reference, UnitDelay, closed_loop,
+                                     hybrid_controller)
 from robomech.control.blocks import adaptive as A
 from robomech.control.blocks.diagram import DiagramBuilder, simulate, to_control
 from robomech.control.blocks.framework import Block, Port, State
@@ -14,45 +14,6 @@ from robomech.core.errors import BudgetExceededError, ConfigError, SimulationDiv
 
 NOM = preset("thesis-2dof")
 REF = Quintic(target=[1.0, -0.5], start=0.0, duration=0.3)
-
-
-def _sampled_loop():
-    # a digital PID (held outputs) and a one-sample delay around the arm (as in test_blocks_engine.py)
-    b = DiagramBuilder("digital")
-    rf = b.add(Reference(REF, 2), "ref")
-    c = b.add(Sampled(pid_controller(2, 40, 10, 8, tau_max=5.0), 0.004, substeps=2), "ctrl")
-    dl = b.add(UnitDelay(2, 0.004), "dly")
-    pl = b.add(ArmPlant(NOM), "plant")
-    b.connect(rf.out.r, c.inp.r)
-    b.connect(rf.out.rd, c.inp.rd)
-    b.connect(pl.out.q, c.inp.q)
-    b.connect(pl.out.qd, c.inp.qd)
-    b.connect(c.out.tau, dl.inp.u)
-    b.connect(dl.out.y, pl.inp.tau)
-    return b.build()
-
-
-def _nested_sampled():
-    # the digital controller inside a child diagram, two sample periods (2 and 4 ms)
-    cb = DiagramBuilder("dig")
-    c = cb.add(Sampled(pid_controller(2, 40, 10, 8, tau_max=5.0), 0.004), "ctrl")
-    dl = cb.add(UnitDelay(2, 0.002), "dly")
-    cb.connect(c.out.tau, dl.inp.u)
-    for x in ("r", "rd", "q", "qd"):
-        cb.export_input(getattr(c.inp, x), x)
-    cb.export_output(dl.out.y, "tau")
-    b = DiagramBuilder("outer")
-    pre = b.add(UnitDelay(2, 0.002), "pre")
-    rf = b.add(Reference(REF, 2), "ref")
-    dig = b.add(cb.build(), "dig")
-    pl = b.add(ArmPlant(NOM), "plant")
-    b.connect(pl.out.q, pre.inp.u)
-    b.connect(pre.out.y, dig.inp.q)
-    b.connect(pl.out.qd, dig.inp.qd)
-    b.connect(rf.out.r, dig.inp.r)
-    b.connect(rf.out.rd, dig.inp.rd)
-    b.connect(dig.out.tau, pl.inp.tau)
-    return b.build()
 
 
 def _hybrid_loop():
@@ -128,8 +89,9 @@ def test_tight_tolerance_agrees_with_fixed_step_rk4(method):
         np.testing.assert_allclose(ad.signal(nm), rk.signal(nm), rtol=0, atol=1e-6, err_msg=nm)
 
 
-@pytest.mark.parametrize("make", [_sampled_loop, _nested_sampled])
-def test_sampled_blocks_integrate_between_sample_instants(make):
+@pytest.mark.parametrize("name", ["sampled", "nested"])
+def test_sampled_blocks_integrate_between_sample_instants(name, diagram_maker):
+    make = diagram_maker[name]
     # held outputs jump at the sample instants: the adaptive route restarts there, after the discrete update,
     # as RK4 processes the instants at the start of its steps; the final update at t_end included
     d = make()
@@ -235,8 +197,9 @@ def test_evaluations_are_bounded(monkeypatch):
         simulate(_hybrid_loop(), 0.6, 0.01, method="RK45", rtol=1e-10)
 
 
-@pytest.mark.parametrize("make", [_hybrid_loop, _sampled_loop, _nested_sampled])
-def test_recording_plan_computes_the_same_signals(make, rng):
+@pytest.mark.parametrize("name", ["hybrid", "sampled", "nested"])
+def test_recording_plan_computes_the_same_signals(name, rng, diagram_maker):
+    make = _hybrid_loop if name == "hybrid" else diagram_maker[name]
     # the adaptive route records through Program.plan_for (only the leaves a recorded signal needs)
     from robomech.control.blocks import engine as E
 

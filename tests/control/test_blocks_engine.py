@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from robomech.control.blocks import (ArmPlant, Gain, Integrator, Reference, Sampled, UnitDelay, adaptive_controller,
-                                     arm_acceleration, closed_loop, pid_controller)
+from robomech.control.blocks import (ArmPlant, Gain, Integrator, Reference, adaptive_controller, arm_acceleration,
+                                     closed_loop, pid_controller)
 from robomech.control.blocks import engine as E
 from robomech.control.blocks.arm_math import _solve_spd
 from robomech.control.blocks.diagram import DiagramBuilder, simulate
@@ -25,51 +25,12 @@ def _projected_hybrid(dt=1e-3):
     return closed_loop(ctrl, ArmPlant(nom), Reference(REF, 2))
 
 
-def _sampled_loop():
-    # a digital PID (held outputs) and a one-sample delay around the arm
-    b = DiagramBuilder("digital")
-    rf = b.add(Reference(REF, 2), "ref")
-    c = b.add(Sampled(pid_controller(2, 40, 10, 8, tau_max=5.0), 0.004, substeps=2), "ctrl")
-    dl = b.add(UnitDelay(2, 0.004), "dly")
-    pl = b.add(ArmPlant(preset("thesis-2dof")), "plant")
-    b.connect(rf.out.r, c.inp.r)
-    b.connect(rf.out.rd, c.inp.rd)
-    b.connect(pl.out.q, c.inp.q)
-    b.connect(pl.out.qd, c.inp.qd)
-    b.connect(c.out.tau, dl.inp.u)
-    b.connect(dl.out.y, pl.inp.tau)
-    return b.build()
+MAKERS = ["projected", "sampled", "nested"]   # _projected_hybrid, and conftest.diagram_maker's
 
 
-def _nested_sampled():
-    # the digital controller inside a child diagram whose discrete state starts after a sibling's
-    cb = DiagramBuilder("dig")
-    c = cb.add(Sampled(pid_controller(2, 40, 10, 8, tau_max=5.0), 0.004), "ctrl")
-    dl = cb.add(UnitDelay(2, 0.002), "dly")
-    cb.connect(c.out.tau, dl.inp.u)
-    for x in ("r", "rd", "q", "qd"):
-        cb.export_input(getattr(c.inp, x), x)
-    cb.export_output(dl.out.y, "tau")
-    b = DiagramBuilder("outer")
-    pre = b.add(UnitDelay(2, 0.002), "pre")
-    rf = b.add(Reference(REF, 2), "ref")
-    dig = b.add(cb.build(), "dig")
-    pl = b.add(ArmPlant(preset("thesis-2dof")), "plant")
-    b.connect(pl.out.q, pre.inp.u)
-    b.connect(pre.out.y, dig.inp.q)
-    b.connect(pl.out.qd, dig.inp.qd)
-    b.connect(rf.out.r, dig.inp.r)
-    b.connect(rf.out.rd, dig.inp.rd)
-    b.connect(dig.out.tau, pl.inp.tau)
-    return b.build()
-
-
-MAKERS = [_projected_hybrid, _sampled_loop, _nested_sampled]
-
-
-@pytest.mark.parametrize("make", MAKERS)
-def test_program_equals_the_recursive_evaluation(make, rng):
-    d = make()
+@pytest.mark.parametrize("name", MAKERS)
+def test_program_equals_the_recursive_evaluation(name, rng, diagram_maker):
+    d = _projected_hybrid() if name == "projected" else diagram_maker[name]()
     B = 3
     params = {"plant": {"payload": np.array([0.0, 1.0, 4.0])}}
     prog = E.program(d)
@@ -87,9 +48,9 @@ def test_program_equals_the_recursive_evaluation(make, rng):
             np.testing.assert_array_equal(prog.derivative(t, c, dd, {}, P), d.derivative(t, State(c, dd), {}, params))
 
 
-@pytest.mark.parametrize("make", MAKERS)
-def test_simulate_fast_path_equals_the_reference_path(make, monkeypatch):
-    d = make()
+@pytest.mark.parametrize("name", MAKERS)
+def test_simulate_fast_path_equals_the_reference_path(name, monkeypatch, diagram_maker):
+    d = _projected_hybrid() if name == "projected" else diagram_maker[name]()
     params = {"plant": {"payload": np.array([0.0, 2.0])}}
     fast = simulate(d, 0.1, 1e-3, params, record_every=3)
     monkeypatch.setattr(E, "program", lambda diagram: None)   # every stage through Diagram.derivative
