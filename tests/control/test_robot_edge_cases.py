@@ -54,6 +54,19 @@ def test_one_dof_urdf_regressor_has_its_rows(tmp_path):
                        rtol=1e-12)
 
 
+def test_one_dof_urdf_arm_of_the_python_path_has_regressor_rows(tmp_path):
+    """The same for control.plants.UrdfArm (the Python URDF path): W (1, 10) with W Theta = M qdd + c + g."""
+    pytest.importorskip("pinocchio")
+    from robomech.control.plants import UrdfArm
+
+    arm = UrdfArm(str(_pendulum(tmp_path / "p.urdf")))
+    q, qd, a = np.array([0.3]), np.array([-0.7]), np.array([2.0])
+    W = arm.regressor(q, qd, a)
+    assert W.shape == (1, 10)
+    want = arm.mass_matrix(q) @ a + arm.coriolis_vector(q, qd) + arm.gravity_vector(q)
+    assert np.allclose(W @ arm.theta(), want, rtol=1e-12, atol=1e-12)
+
+
 def test_one_dof_urdf_plant_command_exit_0(tmp_path):
     pytest.importorskip("pinocchio")
     rc, out, err = _cli("plant", "--urdf", str(_pendulum(tmp_path / "p.urdf")), "--q", "0.3", "--qd", "1",

@@ -478,8 +478,10 @@ class UrdfArm:
         """Joint torque regressor ``W`` (``W Theta = M qdd + c + g``), shape ``(n, 10 n_bodies)``."""
         import pinocchio as pin
 
-        return np.array(pin.computeJointTorqueRegressor(self._model, self._data, self._check(q, "q"),
-                                                        self._check(qd, "qd"), self._check(qdd, "qdd")))
+        # reshaped: eigenpy hands a one-row matrix back as a 1-D array (a 1-DOF arm)
+        W = pin.computeJointTorqueRegressor(self._model, self._data, self._check(q, "q"), self._check(qd, "qd"),
+                                            self._check(qdd, "qdd"))
+        return np.array(W).reshape(self.n, -1)
 
     def forward_dynamics(self, q, qd, tau) -> np.ndarray:
         """ABA forward dynamics (rad/s^2)."""
