@@ -28,6 +28,14 @@ def test_bad_input_exit_2_one_line_no_traceback():
     assert r.stderr.strip().count("\n") == 0 and "unknown study" in r.stderr
 
 
+def test_usage_errors_name_where_once():
+    # the top level says "command line" (not "robomech: error: robomech: ..."); a sub-command names itself
+    r = run("--bogus")
+    assert r.returncode == 2 and r.stderr.startswith("robomech: error: command line: ") and r.stderr.count("robomech:") == 1
+    r = run("reproduce", "--seed")
+    assert r.returncode == 2 and r.stderr.startswith("robomech: error: robomech reproduce: argument --seed")
+
+
 def test_bad_seed_exit_2():
     r = run("reproduce", "--seed", "-3", "--list")
     assert r.returncode == 2 and "seed" in r.stderr and "Traceback" not in r.stderr

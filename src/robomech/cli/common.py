@@ -57,7 +57,10 @@ class ArgumentParser(argparse.ArgumentParser):
     def error(self, message: str):  # noqa: D401 - argparse API
         from robomech.core.errors import UsageError
 
-        raise UsageError(self.prog, None, "", f"{one_line(message)} (see `{self.prog} --help`)")
+        # a sub-command names itself ("robomech control simulate: ..."); the top level says "command line"
+        # (the line already starts with "robomech: error:")
+        where = self.prog if " " in self.prog else "command line"
+        raise UsageError(where, None, "", f"{one_line(message)} (see `{self.prog} --help`)")
 
 
 @dataclass
