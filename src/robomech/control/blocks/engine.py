@@ -71,7 +71,6 @@ class Program:
         for nm, slot in exports.items():
             self.names[f"out.{nm}"] = slot
         self.leaves = tuple(_order(diagram.name, leaves))
-        self.stateful = tuple(i for i, lf in enumerate(self.leaves) if lf.block.nstates)
 
     def _slot(self) -> int:
         self._nslots += 1
