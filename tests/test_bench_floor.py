@@ -108,3 +108,56 @@ def test_documented_gci_count_matches_the_optimised_ir(tmp_path):
     flops = sum(block.get(k, 0) + trig.get(k, 0) for k in flop_ops) + 3      # + the sums
     assert block.get("sqrt") == F.GCI_POSE.sqrt and block.get("fdiv") == F.GCI_POSE.div
     assert abs(flops - F.GCI_POSE.flops) <= 0.1 * F.GCI_POSE.flops, flops
+
+
+def test_paired_multiple_alternates_floor_and_kernel_and_takes_the_median_of_the_rounds(monkeypatch):
+    # each round measures the floor, then the kernel: a machine that slows down between rounds
+    # slows both sides of a round's ratio, so the multiple stays put where cost / floor of
+    # separately taken medians would not
+    order = []
+    speed = iter([1.0, 1.0, 2.0, 2.0, 1.25, 1.25])      # the machine's slowdown, one value per measurement
+
+    def floor_now(quick=False):
+        order.append("floor")
+        return F.MachineFloor(fma_per_ns=10.0 / next(speed), div_per_ns=1.0, sqrt_per_ns=1.0, cpu="t", vector_bits=256)
+
+    slow = iter([1.0, 2.0, 1.25])
+
+    def cost():
+        order.append("kernel")
+        next(speed)
+        return 30.0 * next(slow)                          # 3x the floor in every round
+
+    monkeypatch.setattr(F, "measure_floor", floor_now)
+    count = F.OpCount("u", flops=200, div=0, sqrt=0, logic=0)   # 10 ns at 10 FMA lane-ops per ns
+    fm = F.paired_multiple(cost, count, rounds=3)
+    assert order == ["floor", "kernel"] * 3
+    assert fm.ratios == pytest.approx((3.0, 3.0, 3.0)) and fm.multiple == pytest.approx(3.0)
+    assert fm.cost_ns == pytest.approx(37.5) and fm.floor_ns == pytest.approx(12.5)
+    d = json.loads(json.dumps(fm.to_dict(), allow_nan=False))
+    assert d["rounds"] == 3 and d["multiple_range"] == pytest.approx([3.0, 3.0])
+    assert "3.00x floor" in fm.text() and "over 3 alternated rounds" in fm.text()
+    with pytest.raises(ValueError):
+        F.paired_multiple(cost, count, rounds=0)
+
+
+def test_a_single_measurement_multiple_is_cost_over_floor():
+    fm = FloorMultiple("pose", cost_ns=30.0, floor_ns=10.0)
+    assert fm.multiple == 3.0 and fm.to_dict()["multiple_range"] is None and "rounds" not in fm.text()
+
+
+def test_the_gci_line_measures_its_floor_multiple_in_alternated_rounds():
+    import math
+
+    import numba
+
+    from robomech.benchmarks.bench_puspu import _gci_floor
+    from robomech.synthesis.puspu.design import get_preset
+    from robomech.synthesis.puspu.workspace import DEFAULT_BOX, condition_sums
+
+    d, Q = get_preset("thesis-table-3.5-row1"), DEFAULT_BOX.sample(4000, 0)
+    threads = numba.get_num_threads()
+    fm = _gci_floor(lambda: condition_sums(d, Q), 4000, quick=True)
+    assert numba.get_num_threads() == threads                    # one thread while measuring, then restored
+    assert len(fm.ratios) == 3 and all(math.isfinite(r) and r > 0 for r in fm.ratios)
+    assert min(fm.ratios) <= fm.multiple <= max(fm.ratios) and fm.ops == F.GCI_POSE.describe()

@@ -6,7 +6,7 @@ import numba as nb
 import numpy as np
 import pytest
 
-from robomech.core.fastmath import sincos, sincos_branchless, tanh_branchless
+from robomech.core.fastmath import SINCOS_MAX_ARG, sincos, sincos_branchless, tanh_branchless
 
 
 @nb.njit(cache=True)
@@ -57,7 +57,29 @@ def _both(x):
     return sincos(x), sincos_branchless(x)
 
 
+@nb.njit
+def _branchless_loop(X, S, C):
+    # a loop LLVM vectorises: the select route as the kernels run it (not one scalar call)
+    for i in range(X.size):
+        S[i], C[i] = sincos_branchless(X[i])
+
+
 def test_the_two_sincos_routes_agree_bit_for_bit(rng):
-    for x in rng.uniform(-50.0, 50.0, 500):
+    # every quadrant of both signs, the quadrant edges (k from floor(x 2 / pi + 0.5) at its steps)
+    # and the ends of the accurate range; the select route read k mod 4 off float bits, the branch
+    # route off an integer conversion
+    edges = np.pi / 4 * np.arange(-4001, 4002)
+    X = np.concatenate([rng.uniform(-50.0, 50.0, 2000), rng.uniform(-SINCOS_MAX_ARG, SINCOS_MAX_ARG, 2000),
+                        edges, np.nextafter(edges, np.inf), np.nextafter(edges, -np.inf),
+                        [0.0, -0.0, SINCOS_MAX_ARG, -SINCOS_MAX_ARG, 5e-324, -5e-324]])
+    S, C = np.empty_like(X), np.empty_like(X)
+    _branchless_loop(X, S, C)
+    ref = np.array([_both(x)[0] for x in X])
+    assert np.array_equal(S.view(np.int64), ref[:, 0].view(np.int64))
+    assert np.array_equal(C.view(np.int64), ref[:, 1].view(np.int64))
+    for x in X[::97]:
         a, b = _both(x)
         assert a == b
+    # and within an ulp of 1 of libm (absolute: near a zero of sin the reduction's 1e-21 of pi/2
+    # is many ulps of the tiny result, as documented)
+    assert np.max(np.abs(S - np.sin(X))) <= 2.3e-16 and np.max(np.abs(C - np.cos(X))) <= 2.3e-16

@@ -11,10 +11,10 @@ projection on a line of its own, labelled as a projection. The batch runs the la
 (``kernel="auto"`` takes it for 64 or more scenarios); further lines compare it with the scalar
 DOF-specialised kernel and that one with the generic n-joint kernel, on the same batch.
 The PID lines, and the default MRAC and hybrid lines, carry the lane kernel's single-thread CPU
-time per scenario-step of that law (the marginal cost: a 2 s batch minus a 1 s batch, so packing
+time per scenario-step of that law (the marginal cost: 512 scenarios x (6 s - 2 s), so packing
 and result assembly cancel) as a multiple of the machine's floor for its operation count
 (:data:`robomech.benchmarks.floor.PID_LANE_STEP`, ``MRAC_LANE_STEP``, ``HYBRID_LANE_STEP``),
-measured in the same run.
+floor and kernel measured in alternation in the same run.
 """
 
 from __future__ import annotations
@@ -60,25 +60,29 @@ def _robomech(n_scen, t_end, family, kernel="auto", robust=False):
 
 
 def _lane_floor(quick: bool, family: str = "pid"):
-    """The lane kernel's single-thread CPU time per scenario-step under ``family`` (a 2 s batch minus a
-    1 s batch: packing and result assembly cancel) against its floor on this machine (same run)."""
+    """The lane kernel's single-thread CPU time per scenario-step under ``family`` (a long batch minus
+    a short one: packing and result assembly cancel) against its floor on this machine, the two
+    measured in alternation (:func:`robomech.benchmarks.floor.paired_multiple`)."""
     import numba
 
     from robomech.benchmarks import floor as F
-    from robomech.core.bench import FloorMultiple
 
     count = {"pid": F.PID_LANE_STEP, "mrac": F.MRAC_LANE_STEP, "hybrid": F.HYBRID_LANE_STEP}[family]
-    n = 128 if quick else 256
+    # the difference is 5e5 (quick) / 2e6 scenario-steps, 10-80 ms: 2.6e5 (256 x 1 s) was a few ms,
+    # and its rounds once ranged from half to 1.3x the floor
+    n, short, long_ = (256, 0.5, 2.5) if quick else (512, 2.0, 6.0)
+    a, b = _robomech(n, short, family, "lanes"), _robomech(n, long_, family, "lanes")
+
+    def cost_ns():
+        return (F.cpu_min_seconds(b) - F.cpu_min_seconds(a)) / (n * (long_ - short) * 1000) * 1e9
+
     old = numba.get_num_threads()
     try:
         numba.set_num_threads(1)
-        # median of 5 (a few ms each in the quick run: one of 3 once gave a marginal cost below the floor)
-        t1 = F.cpu_seconds(_robomech(n, 1.0, family, "lanes"), repeats=5)
-        t2 = F.cpu_seconds(_robomech(n, 2.0, family, "lanes"), repeats=5)
+        a()
+        return F.paired_multiple(cost_ns, count, rounds=3 if quick else 5)
     finally:
         numba.set_num_threads(old)
-    cost = max(t2 - t1, 0.0) / (n * 1000) * 1e9
-    return FloorMultiple(count.unit, cost, count.floor_ns(F.machine_floor()), count.describe())
 
 
 def _pid_torque(kp, ki, kd, r, q, qd, integ):

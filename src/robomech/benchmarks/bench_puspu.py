@@ -10,7 +10,7 @@
   generation, vs the NumPy route.
 
 The GCI lines carry the kernel's single-thread CPU time per (design, pose) as a multiple of the
-machine's floor for :data:`robomech.benchmarks.floor.GCI_POSE`, measured in the same run.
+machine's floor for :data:`robomech.benchmarks.floor.GCI_POSE`, floor and kernel measured in alternation.
 """
 
 from __future__ import annotations
@@ -32,20 +32,20 @@ def _threads() -> int:
     return gci_threads()
 
 
-def _gci_floor(fn, units: int):
-    """Single-thread CPU ns per (design, pose) of ``fn`` against the GCI floor (same run)."""
+def _gci_floor(fn, units: int, quick: bool = False):
+    """Single-thread CPU ns per (design, pose) of ``fn`` against the GCI floor, the two measured in
+    alternation (:func:`robomech.benchmarks.floor.paired_multiple`)."""
     import numba
 
-    from robomech.benchmarks.floor import GCI_POSE, cpu_seconds, machine_floor
-    from robomech.core.bench import FloorMultiple
+    from robomech.benchmarks.floor import GCI_POSE, cpu_min_seconds, paired_multiple
 
     old = numba.get_num_threads()
     try:
         numba.set_num_threads(1)
-        cost = cpu_seconds(fn, repeats=5) / units * 1e9
+        fn()
+        return paired_multiple(lambda: cpu_min_seconds(fn) / units * 1e9, GCI_POSE, rounds=3 if quick else 5)
     finally:
         numba.set_num_threads(old)
-    return FloorMultiple(GCI_POSE.unit, cost, GCI_POSE.floor_ns(machine_floor()), GCI_POSE.describe())
 
 
 def bench_gci(quick: bool):
@@ -59,7 +59,7 @@ def bench_gci(quick: bool):
     return [compare("puspu_gci", f"GCI sums over {n} poses, one design (vectorised numba, {_threads()} threads)",
                     lambda: condition_sums(d, Q), "NumPy IK+J, np.linalg.cond", lambda: inverse_condition_numpy(d, Q),
                     repeats=5 if quick else 15, peer_repeats=1 if quick else 3, target_s=0.05 * n / 1_000_000,
-                    floor=_gci_floor(lambda: condition_sums(d, Q), n))]
+                    floor=_gci_floor(lambda: condition_sums(d, Q), n, quick))]
 
 
 def bench_gci_sampled(quick: bool):
@@ -73,7 +73,7 @@ def bench_gci_sampled(quick: bool):
                     lambda: global_condition_index(d, n, seed=1), "same poses drawn + NumPy IK+J, np.linalg.cond",
                     lambda: inverse_condition_numpy(d, DEFAULT_BOX.sample(n, 1)), repeats=5 if quick else 15,
                     peer_repeats=1 if quick else 3, target_s=0.05 * n / 1_000_000,
-                    floor=_gci_floor(lambda: global_condition_index(d, n, seed=1), n))]
+                    floor=_gci_floor(lambda: global_condition_index(d, n, seed=1), n, quick))]
 
 
 def bench_gci_population(quick: bool):
@@ -87,7 +87,7 @@ def bench_gci_population(quick: bool):
     return [compare("puspu_gci_population", f"GCI sums, 75 designs x {S} poses (one NSGA-II generation)",
                     lambda: condition_sums(D, Q), "NumPy IK+J, np.linalg.cond",
                     lambda: inverse_condition_numpy(D.reshape(75, 1), Q), repeats=5 if quick else 15, peer_repeats=1,
-                    target_s=0.05 * 75 * S / 1_000_000, floor=_gci_floor(lambda: condition_sums(D, Q), 75 * S))]
+                    target_s=0.05 * 75 * S / 1_000_000, floor=_gci_floor(lambda: condition_sums(D, Q), 75 * S, quick))]
 
 
 def bench_trace(quick: bool):

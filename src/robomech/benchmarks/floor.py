@@ -16,6 +16,11 @@ is then its documented operation count (:data:`GCI_POSE`, :data:`PID_LANE_STEP`)
 every add or multiply counted as half an FMA (the best contraction could do), every compare,
 select or logic op as one lane operation, and the divider, which runs beside the FMA pipes, as
 a separate bound: a lower bound no real kernel reaches, so a floor multiple of 1.5-2 is good.
+
+On a shared machine (a cloud VM whose core another tenant uses, a clock that moves) one process's
+floor and kernel times drift by a third over minutes, so a kernel's multiple is measured in
+alternation (:func:`paired_multiple`): floor, kernel, floor, kernel..., the multiple the median of
+the rounds' own ratios, printed with their range.
 """
 
 from __future__ import annotations
@@ -71,6 +76,17 @@ def _sqrt_loop(X, reps):
                 x4, x5, x6, x7 = math.sqrt(x4), math.sqrt(x5), math.sqrt(x6), math.sqrt(x7)
             X[0, i], X[1, i], X[2, i], X[3, i], X[4, i], X[5, i], X[6, i], X[7, i] = x0, x1, x2, x3, x4, x5, x6, x7
     return X
+
+
+def cpu_min_seconds(fn, repeats: int = 3) -> float:
+    """Least process CPU time of one call of ``fn`` over ``repeats`` (s): what the call costs when
+    nothing interrupts it (an interruption only adds). Meant for single-threaded work."""
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.process_time()
+        fn()
+        best = min(best, time.process_time() - t0)
+    return best
 
 
 def cpu_seconds(fn, repeats: int = 5, warmup: int = 1) -> float:
@@ -135,6 +151,11 @@ def _host() -> tuple[str, int]:
 @lru_cache(maxsize=1)
 def machine_floor(quick: bool = False) -> MachineFloor:
     """Measure the floor once per process (about 0.5 s; quick: 0.15 s)."""
+    return measure_floor(quick)
+
+
+def measure_floor(quick: bool = False) -> MachineFloor:
+    """Measure the floor now (uncached; :func:`machine_floor` keeps the first one of a process)."""
     X = np.full((_CHAINS, _N), 1.5)
     per = _CHAINS * _ROUNDS * _N
     tgt, rep = (0.01, 3) if quick else (0.03, 5)
@@ -193,3 +214,23 @@ MRAC_LANE_STEP = OpCount("scenario-step", flops=2102, div=4, sqrt=0, logic=304)
 #: always computed: the regressor has them; one division each and one for their arguments). Was
 #: 2642 / 28 / 659.
 HYBRID_LANE_STEP = OpCount("scenario-step", flops=2351, div=20, sqrt=0, logic=358)
+
+
+def paired_multiple(cost_ns, count: OpCount, rounds: int = 5, quick: bool = False):
+    """``count``'s kernel against its floor, measured in alternation over ``rounds`` rounds.
+
+    Each round measures the floor (:func:`measure_floor`, quick) and then calls ``cost_ns()``, which
+    returns the kernel's single-thread CPU ns per unit of work; drift between rounds moves both
+    sides of a round's ratio. Returns a :class:`robomech.core.bench.FloorMultiple` whose multiple is
+    the median of the rounds' ratios (cost and floor: the medians of each), with their range.
+    """
+    from robomech.core.bench import FloorMultiple
+
+    if rounds < 1:
+        raise ValueError("rounds must be >= 1")
+    costs, floors = [], []
+    for _ in range(rounds):
+        floors.append(count.floor_ns(measure_floor(quick=True)))
+        costs.append(float(cost_ns()))
+    ratios = tuple(c / f for c, f in zip(costs, floors))
+    return FloorMultiple(count.unit, float(np.median(costs)), float(np.median(floors)), count.describe(), ratios)

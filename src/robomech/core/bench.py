@@ -35,17 +35,25 @@ class FloorMultiple:
     cost_ns: float
     floor_ns: float
     ops: str = ""
+    #: per-round multiples of a measurement that alternated floor and kernel
+    #: (:func:`robomech.benchmarks.floor.paired_multiple`); empty: one measurement of each
+    ratios: tuple[float, ...] = ()
 
     @property
     def multiple(self) -> float:
+        if self.ratios:
+            return statistics.median(self.ratios)
         return self.cost_ns / self.floor_ns if self.floor_ns > 0 else float("inf")
 
     def to_dict(self) -> dict:
         return {"unit": self.unit, "cost_ns": self.cost_ns, "floor_ns": self.floor_ns, "multiple": self.multiple,
-                "ops": self.ops}
+                "ops": self.ops, "rounds": max(1, len(self.ratios)),
+                "multiple_range": [min(self.ratios), max(self.ratios)] if self.ratios else None}
 
     def text(self) -> str:
-        return f"{self.cost_ns:.3g} ns/{self.unit} = {self.multiple:.2f}x floor {self.floor_ns:.3g} ns"
+        spread = (f" ({min(self.ratios):.2f}-{max(self.ratios):.2f}x over {len(self.ratios)} alternated rounds)"
+                  if len(self.ratios) > 1 else "")
+        return f"{self.cost_ns:.3g} ns/{self.unit} = {self.multiple:.2f}x floor {self.floor_ns:.3g} ns{spread}"
 
 
 @dataclass(frozen=True)

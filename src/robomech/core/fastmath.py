@@ -30,6 +30,37 @@ _C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.1359
 SINCOS_MAX_ARG = 1.0e5
 
 
+@intrinsic
+def f64_bits(typingctx, x):
+    """The bits of a float64 as an int64 (an LLVM bitcast: no operation, vectorisable)."""
+    if not isinstance(x, types.Float):
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def f64_from_bits(typingctx, b):
+    """The float64 whose bits are the int64 ``b`` (an LLVM bitcast)."""
+    if not isinstance(b, types.Integer):
+        return None
+
+    def codegen(context, builder, sig, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return types.float64(types.int64), codegen
+
+
+#: the bits of a float64 but its sign: ``f64_bits(v) & ABS_BITS`` orders |v| as an integer (NaN above inf)
+ABS_BITS = 0x7FFFFFFFFFFFFFFF
+# 1.5 * 2^52: adding it rounds |t| < 2^51 to the nearest integer k, which then is the low bits of the sum
+_ROUND = 6755399441055744.0
+_ROUND_BITS = 0x4338000000000000
+
+
 @nb.njit(cache=True, inline="always")
 def sincos(x):
     """(sin x, cos x) with one shared range reduction; libm accuracy for |x| <= SINCOS_MAX_ARG.
@@ -54,13 +85,18 @@ def sincos(x):
 
 @nb.njit(cache=True, inline="always")
 def sincos_branchless(x):
-    """:func:`sincos` with the quadrant chosen by selects (same bits; vectorisable)."""
-    k = math.floor(x * _TWO_OVER_PI + 0.5)
+    """:func:`sincos` with the quadrant chosen by selects (same bits; vectorisable).
+
+    ``k`` stays a float (``np.floor``: numba's ``math.floor`` returns an int64, and AVX2 has no vector
+    conversion between int64 and double, so each lane went through scalar ``cvttsd2si``/``cvtsi2sd``)
+    and the quadrant is read off the low bits of ``k + 1.5 * 2^52`` (exactly ``k mod 4`` as 64-bit
+    integer lanes for ``|k| < 2^51``; larger arguments are the callers' libm route anyway)."""
+    k = np.floor(x * _TWO_OVER_PI + 0.5)
     r = ((x - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
     z = r * r
     sn = r + r * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
     cs = 1.0 - (0.5 * z - z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6))))))
-    q = np.int64(k)
+    q = f64_bits(k + _ROUND)
     swap = (q & 1) != 0
     s_ = cs if swap else sn
     c_ = sn if swap else cs
@@ -99,37 +135,6 @@ def _expm1_reduced(r):
     p = _E1 + r * p
     p = _E0 + r * p
     return r + r * (r * p)
-
-
-@intrinsic
-def f64_bits(typingctx, x):
-    """The bits of a float64 as an int64 (an LLVM bitcast: no operation, vectorisable)."""
-    if not isinstance(x, types.Float):
-        return None
-
-    def codegen(context, builder, sig, args):
-        return builder.bitcast(args[0], ir.IntType(64))
-
-    return types.int64(types.float64), codegen
-
-
-@intrinsic
-def f64_from_bits(typingctx, b):
-    """The float64 whose bits are the int64 ``b`` (an LLVM bitcast)."""
-    if not isinstance(b, types.Integer):
-        return None
-
-    def codegen(context, builder, sig, args):
-        return builder.bitcast(args[0], ir.DoubleType())
-
-    return types.float64(types.int64), codegen
-
-
-#: the bits of a float64 but its sign: ``f64_bits(v) & ABS_BITS`` orders |v| as an integer (NaN above inf)
-ABS_BITS = 0x7FFFFFFFFFFFFFFF
-# 1.5 * 2^52: adding it rounds |t| < 2^51 to the nearest integer k, which then is the low bits of the sum
-_ROUND = 6755399441055744.0
-_ROUND_BITS = 0x4338000000000000
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
