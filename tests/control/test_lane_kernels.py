@@ -310,36 +310,43 @@ _FLOPS = ("fadd", "fsub", "fmul", "fneg")
 
 def _ir_op_counts(fn):
     """Lane operations per lane of one call of a compiled stage, from its optimised LLVM IR: the
-    vector instructions of its function weighted by their width, divided by the lanes a vector
-    iteration advances (scalar instructions, the loop's own bookkeeping, are left out); loads,
-    stores, address arithmetic and bit casts are not operations."""
+    vector instructions of each vector loop body of its function weighted by their width, divided
+    by the lanes an iteration of that loop advances (its index step, or for a loop that LLVM's
+    strength reduction rewrote, the width of its double vectors: the stages are not interleaved);
+    scalar instructions, the loops' own bookkeeping, are left out, and loads, stores, address
+    arithmetic and bit casts are not operations."""
     import collections
 
     (ir,) = fn.inspect_llvm().values()
     name = re.compile(r"@([\w.$]+)\(")
     body = next(f for f in ir.split("\ndefine ")[1:] if name.search(f).group(1).startswith("_ZN8robomech"))
     body = body[:body.index("\n}\n")]
-    step = int(re.search(r"%index\.next = add (?:nuw )?(?:nsw )?i64 %index, (\d+)", body).group(1))
     c = collections.Counter()
     ops = ("fadd|fsub|fmul|fneg|fdiv|fcmp|select|and|or|xor|icmp|shl|lshr|ashr|add|sub|mul|fptosi|sitofp|"
            "zext|sext|trunc|call")
-    for line in body.splitlines():
-        m = re.search(rf"= (?:tail )?({ops}) [^<]*<(\d+) x \w+>", line)
-        if not m:
-            continue
-        op = m.group(1)
-        if op == "call":
-            op = re.search(r"@llvm\.(\w+)\.", line).group(1)   # an intrinsic (any other call fails here)
-        c[op] += int(m.group(2))
-    return {k: v / step for k, v in c.items()}
+    loops = [b for b in re.split(r"\n(?=[\w.]+:)", body) if b.split(":", 1)[0].strip().startswith("vector.body")]
+    assert loops, "no vector loop"
+    for b in loops:
+        m = re.search(r"%index\.next[\w.]* = add (?:nuw )?(?:nsw )?i64 %index[\w.]*, (\d+)", b)
+        step = int(m.group(1)) if m else max(int(w) for w in re.findall(r"<(\d+) x double>", b))
+        for line in b.splitlines():
+            m = re.search(rf"= (?:tail )?({ops}) [^<]*<(\d+) x \w+>", line)
+            if not m:
+                continue
+            op = m.group(1)
+            if op == "call":
+                op = re.search(r"@llvm\.(\w+)\.", line).group(1)   # an intrinsic (any other call fails here)
+            c[op] += int(m.group(2)) / step
+    return dict(c)
 
 
 @pytest.mark.slow  # fresh compiles of two stages of each law for their IR (a few minutes cold)
-@pytest.mark.parametrize("law, count", [("horowitz_3", "MRAC_LANE_STEP"), ("sadegh_3", "HYBRID_LANE_STEP")])
-def test_the_documented_adaptive_lane_counts_are_the_compiled_stages(law, count):
-    # floor.MRAC_LANE_STEP / HYBRID_LANE_STEP: three stages and the final update of the bench's variant
-    # (no robustness terms, gravity or Coulomb friction in the plant), counted in the optimised IR;
-    # a change to the generated stages that moves the count fails here until the constant follows
+@pytest.mark.parametrize("law, count", [("pid_3", "PID_LANE_STEP"), ("horowitz_3", "MRAC_LANE_STEP"),
+                                        ("sadegh_3", "HYBRID_LANE_STEP")])
+def test_the_documented_lane_counts_are_the_compiled_stages(law, count):
+    # floor.PID_LANE_STEP / MRAC_LANE_STEP / HYBRID_LANE_STEP: three stages and the final update of
+    # the bench's variant (no robustness terms, gravity or Coulomb friction in the plant), counted in
+    # the optimised IR; a change to the stages that moves the count fails here until the constant follows
     import numba as nb
 
     from robomech.benchmarks import floor as F
@@ -348,8 +355,12 @@ def test_the_documented_adaptive_lane_counts_are_the_compiled_stages(law, count)
 
     got = {"flops": 0.0, "div": 0.0, "logic": 0.0}
     for final, times in ((False, 3), (True, 1)):
-        fresh = nb.njit(error_model="numpy", fastmath={"contract"})(getattr(LM, law).py_func)
-        fresh(False, False, False, final, np.zeros(N_B * LN), True, 0.0, 1e-3)
+        if law == "pid_3":
+            fresh = nb.njit(error_model="numpy", fastmath={"contract"})(KL._stage_pid.py_func)
+            fresh(3, False, False, final, np.zeros(N_B * LN), True, 0.0, 1e-3)
+        else:
+            fresh = nb.njit(error_model="numpy", fastmath={"contract"})(getattr(LM, law).py_func)
+            fresh(False, False, False, final, np.zeros(N_B * LN), True, 0.0, 1e-3)
         c = _ir_op_counts(fresh)
         assert "fma" not in c and "fmuladd" not in c     # contraction happens later, in instruction selection
         got["flops"] += times * sum(c.get(k, 0) for k in _FLOPS)

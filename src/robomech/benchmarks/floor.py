@@ -204,16 +204,18 @@ GCI_POSE = OpCount("pose", flops=404, div=5, sqrt=7, logic=92)
 #: into FMAs happens later, in instruction selection), ``fdiv`` a division, compares, selects,
 #: integer and logic ops, ``floor``/``fabs`` as logic; loads and stores are not counted. One vector
 #: instruction is one operation per lane. PID: issue 23 had counted about 920 flops, 4 divisions
-#: and 300 selects/logic in the compiled loop.
-PID_LANE_STEP = OpCount("scenario-step", flops=971, div=4, sqrt=0, logic=290)
+#: and 300 selects/logic in the compiled loop; 971 / 4 / 290 in one lane loop, 979 / 4 / 274 in
+#: the two passes (law, then plant) of the stage now. ``tests/control/test_lane_kernels.py``
+#: recounts all three laws (slow suite).
+PID_LANE_STEP = OpCount("scenario-step", flops=979, div=4, sqrt=0, logic=274)
 #: Horowitz's MRAC (24 estimate entries, the model-following states). Issue 23 had 2300 / 4 / 374
-#: before the generated stages' operation cuts (docs/control.md, "Against the machine's floor");
-#: ``tests/control/test_lane_kernels.py`` recounts both adaptive laws (slow suite).
-MRAC_LANE_STEP = OpCount("scenario-step", flops=2102, div=4, sqrt=0, logic=304)
+#: before the generated stages' operation cuts (docs/control.md, "Against the machine's floor"), 2102 /
+#: 4 / 304 before the float-quadrant sincos (an int64 conversion each way per sincos, two per stage).
+MRAC_LANE_STEP = OpCount("scenario-step", flops=2110, div=4, sqrt=0, logic=288)
 #: Sadegh's MRAC with the PID outer law (the hybrid; 15 entries, three tanh for the Coulomb columns,
 #: always computed: the regressor has them; one division each and one for their arguments). Was
-#: 2642 / 28 / 659.
-HYBRID_LANE_STEP = OpCount("scenario-step", flops=2351, div=20, sqrt=0, logic=358)
+#: 2642 / 28 / 659, then 2351 / 20 / 358 before the float-quadrant sincos.
+HYBRID_LANE_STEP = OpCount("scenario-step", flops=2359, div=20, sqrt=0, logic=342)
 
 
 def paired_multiple(cost_ns, count: OpCount, rounds: int = 5, quick: bool = False):

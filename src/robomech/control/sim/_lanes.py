@@ -49,7 +49,7 @@ from numba.extending import overload
 from robomech.control.sim import _generic as K
 from robomech.control.sim import _scalar as KF
 from robomech.control.sim import _lanes_mrac as LM
-from robomech.control.sim._lanes_common import (BI, BO, BT, BX, LN, N_B, N_IN, N_OUT, O_ALIVE, O_STICKY, O_TAU, R_CEPS,
+from robomech.control.sim._lanes_common import (BI, BO, BS, BT, BX, LN, N_B, N_IN, N_OUT, O_ALIVE, O_STICKY, O_TAU, R_CEPS,
                                                 R_G, R_GRAV, R_R, R_RD, R_RDD, R_RP, R_TH, R_XMAX, RERUN, _emit,
                                                 _mass_bias, _mij, _plant, _put, _theta, _trig, _v3)
 from robomech.core.fastmath import SINCOS_MAX_ARG, sincos_branchless, tanh_branchless
@@ -117,18 +117,48 @@ def _stage_pid(n, grav_on, fric_on, final, B, first, c, dt6):
     nb.literally(fric_on)
     nb.literally(final)
     st = (first, c, dt6)
+    # two passes over the lanes: the law (trigonometry, PID, limits, integrator) with the pose's
+    # trigonometry and tanh into scratch rows, then the plant. In one pass about 30 values were
+    # live at the solve: with AVX2's 16 vector registers a quarter of the instructions were spills
     for l in range(LN):
         q, qd, r, cp, sp, cph, tq, big = _lane_start(n, grav_on, fric_on, B, l)
         rd = _v3(B, BI + R_RD, n, l)
         xi = _v3(B, BT + 2 * n, n, l)
-        e = (0.0, 0.0, 0.0)
-        tau = (0.0, 0.0, 0.0)
+        bad = big
+        kaw = B[(BI + R_G + 7 * n + 2) * LN + l]
+        xmax = B[(BI + R_XMAX) * LN + l]
         for i in range(n):
             ei = r[i] - q[i]
-            e = _put(e, i, ei)
-            tau = _put(tau, i, B[(BI + R_G + i) * LN + l] * ei + B[(BI + R_G + n + i) * LN + l] * xi[i]
-                       + B[(BI + R_G + 2 * n + i) * LN + l] * (rd[i] - qd[i]))
-        _lane_finish(n, True, grav_on, fric_on, final, B, l, q, qd, r, e, tau, cp, sp, cph, tq, big, False, st)
+            t_cmd = (B[(BI + R_G + i) * LN + l] * ei + B[(BI + R_G + n + i) * LN + l] * xi[i]
+                     + B[(BI + R_G + 2 * n + i) * LN + l] * (rd[i] - qd[i]))
+            tmax = B[(BI + R_G + 6 * n + i) * LN + l]
+            t_app = tmax if t_cmd > tmax else (-tmax if t_cmd < -tmax else t_cmd)
+            # anti-windup by back-calculation; the torque checked at every stage (the scalar kernel: stage 0)
+            bad = bad | _emit(n, final, B, l, 2 * n + i, ei + kaw * (t_app - t_cmd), st)
+            bad = bad | (not (abs(t_app) <= xmax))
+            B[(BO + O_TAU + i) * LN + l] = t_app
+        for j in range(3):
+            B[(BS + j) * LN + l] = cp[j]
+            B[(BS + 3 + j) * LN + l] = sp[j]
+            if grav_on:
+                B[(BS + 6 + j) * LN + l] = cph[j]
+            if fric_on:
+                B[(BS + 9 + j) * LN + l] = tq[j]
+        flag = B[(BO + O_STICKY) * LN + l]
+        B[(BO + O_STICKY) * LN + l] = 1.0 if bad else flag
+    for l in range(LN):
+        qd = _v3(B, BT + n, n, l)
+        tau = _v3(B, BO + O_TAU, n, l)
+        cp, sp = _v3(B, BS, 3, l), _v3(B, BS + 3, 3, l)
+        cph = _v3(B, BS + 6, 3, l) if grav_on else (0.0, 0.0, 0.0)
+        tq = _v3(B, BS + 9, 3, l) if fric_on else (0.0, 0.0, 0.0)
+        acc = _plant(n, grav_on, fric_on, _theta(B, l), B[(BI + R_GRAV) * LN + l], cp, sp, cph, qd, tq, tau)
+        bad = False
+        for i in range(n):
+            bad = bad | _emit(n, final, B, l, i, qd[i], st)
+            bad = bad | _emit(n, final, B, l, n + i, acc[i], st)
+        flag = B[(BO + O_STICKY) * LN + l]
+        B[(BO + O_STICKY) * LN + l] = 1.0 if bad else flag
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})

@@ -45,7 +45,11 @@ BA = BX + MX
 BT = BA + MX
 BI = BT + MX
 BO = BI + N_IN
-N_B = BO + N_OUT
+# scratch rows a stage may use between its own lane loops (the PID stage's two passes: the
+# trigonometry and tanh of the first, read by the plant in the second)
+BS = BO + N_OUT
+N_S = 12
+N_B = BS + N_S
 
 
 @nb.njit(cache=True, inline="always")
