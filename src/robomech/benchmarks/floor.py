@@ -218,7 +218,7 @@ MRAC_LANE_STEP = OpCount("scenario-step", flops=2110, div=4, sqrt=0, logic=288)
 HYBRID_LANE_STEP = OpCount("scenario-step", flops=2359, div=20, sqrt=0, logic=342)
 
 
-def paired_multiple(cost_ns, count: OpCount, rounds: int = 5, quick: bool = False):
+def paired_multiple(cost_ns, count: OpCount, rounds: int = 5):
     """``count``'s kernel against its floor, measured in alternation over ``rounds`` rounds.
 
     Each round measures the floor (:func:`measure_floor`, quick) and then calls ``cost_ns()``, which

@@ -75,29 +75,51 @@ def _lane_start(n, grav_on, fric_on, B, l):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _lane_finish(n, anti_windup, grav_on, fric_on, final, B, l, q, qd, r, e, tau, cp, sp, cph, tq, big, bad, st):
-    """Actuator limits, the integrator (anti-windup by back-calculation, or the plain integral of
-    ``r - q``), the plant ``M qdd = tau - h`` at the true pose, and the lane's flag. The stage input
-    rows (q, qd, the integrator) have all been read: the emits update them in place."""
+def _lane_limits(n, anti_windup, final, B, l, q, r, e, tau, st):
+    """Actuator limits and the integrator (anti-windup by back-calculation, or the plain integral of
+    ``r - q``): the applied torque (also into the outputs) and whether it, or with ``final`` an
+    updated integrator, is out of bounds or not finite (the torque conservatively at every stage;
+    the scalar kernel checks stage 0). The integrator rows have been read: the emits update them."""
     kaw = B[(BI + R_G + 7 * n + 2) * LN + l]
+    xmax = B[(BI + R_XMAX) * LN + l]
+    bad = False
     for i in range(n):
         tmax = B[(BI + R_G + 6 * n + i) * LN + l]
         t_cmd = tau[i]
         t_app = tmax if t_cmd > tmax else (-tmax if t_cmd < -tmax else t_cmd)
         tau = _put(tau, i, t_app)
         dI = e[i] + kaw * (t_app - t_cmd) if anti_windup else r[i] - q[i]
-        bad = bad | _emit(n, final, B, l, 2 * n + i, dI, st)
+        bad = bad | _emit(n, final, B, l, 2 * n + i, dI, st) | (not (abs(t_app) <= xmax))
         B[(BO + O_TAU + i) * LN + l] = t_app
+    return tau, bad
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _lane_plant(n, grav_on, fric_on, final, B, l, qd, tau, cp, sp, cph, tq, st):
+    """The plant ``M qdd = tau - h`` at the true pose and the emits of q and qd (their stage-input
+    rows have been read); whether an updated state is out of bounds or not finite (final only)."""
     acc = _plant(n, grav_on, fric_on, _theta(B, l), B[(BI + R_GRAV) * LN + l], cp, sp, cph, qd, tq, tau)
+    bad = False
     for i in range(n):
         bad = bad | _emit(n, final, B, l, i, qd[i], st)
         bad = bad | _emit(n, final, B, l, n + i, acc[i], st)
-    # an angle out of the reduction's range, a torque (conservatively at every stage; the scalar
-    # kernel checks stage 0) or an updated state out of bounds or not finite
-    xmax = B[(BI + R_XMAX) * LN + l]
-    ok = (abs(tau[0]) <= xmax) & (abs(tau[1]) <= xmax) & (abs(tau[2]) <= xmax)
+    return bad
+
+
+@nb.njit(cache=True, inline="always")
+def _flag_lane(B, l, bad):
+    # the lane's sticky flag: once set (an angle out of the reduction's range, a torque or a state out
+    # of bounds or not finite) the lane leaves the lanes
     flag = B[(BO + O_STICKY) * LN + l]
-    B[(BO + O_STICKY) * LN + l] = flag if ok & (not big) & (not bad) else 1.0
+    B[(BO + O_STICKY) * LN + l] = 1.0 if bad else flag
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _lane_finish(n, anti_windup, grav_on, fric_on, final, B, l, q, qd, r, e, tau, cp, sp, cph, tq, big, st):
+    """:func:`_lane_limits`, :func:`_lane_plant` and the lane's flag, in one pass."""
+    tau, bad = _lane_limits(n, anti_windup, final, B, l, q, r, e, tau, st)
+    bad = bad | _lane_plant(n, grav_on, fric_on, final, B, l, qd, tau, cp, sp, cph, tq, st)
+    _flag_lane(B, l, bad | big)
 
 
 # One RK4 stage of every lane, one function per law (numba inlines before it prunes the branches
@@ -124,19 +146,14 @@ def _stage_pid(n, grav_on, fric_on, final, B, first, c, dt6):
         q, qd, r, cp, sp, cph, tq, big = _lane_start(n, grav_on, fric_on, B, l)
         rd = _v3(B, BI + R_RD, n, l)
         xi = _v3(B, BT + 2 * n, n, l)
-        bad = big
-        kaw = B[(BI + R_G + 7 * n + 2) * LN + l]
-        xmax = B[(BI + R_XMAX) * LN + l]
+        e = (0.0, 0.0, 0.0)
+        tau = (0.0, 0.0, 0.0)
         for i in range(n):
             ei = r[i] - q[i]
-            t_cmd = (B[(BI + R_G + i) * LN + l] * ei + B[(BI + R_G + n + i) * LN + l] * xi[i]
-                     + B[(BI + R_G + 2 * n + i) * LN + l] * (rd[i] - qd[i]))
-            tmax = B[(BI + R_G + 6 * n + i) * LN + l]
-            t_app = tmax if t_cmd > tmax else (-tmax if t_cmd < -tmax else t_cmd)
-            # anti-windup by back-calculation; the torque checked at every stage (the scalar kernel: stage 0)
-            bad = bad | _emit(n, final, B, l, 2 * n + i, ei + kaw * (t_app - t_cmd), st)
-            bad = bad | (not (abs(t_app) <= xmax))
-            B[(BO + O_TAU + i) * LN + l] = t_app
+            e = _put(e, i, ei)
+            tau = _put(tau, i, B[(BI + R_G + i) * LN + l] * ei + B[(BI + R_G + n + i) * LN + l] * xi[i]
+                       + B[(BI + R_G + 2 * n + i) * LN + l] * (rd[i] - qd[i]))
+        tau, bad = _lane_limits(n, True, final, B, l, q, r, e, tau, st)
         for j in range(3):
             B[(BS + j) * LN + l] = cp[j]
             B[(BS + 3 + j) * LN + l] = sp[j]
@@ -144,21 +161,14 @@ def _stage_pid(n, grav_on, fric_on, final, B, first, c, dt6):
                 B[(BS + 6 + j) * LN + l] = cph[j]
             if fric_on:
                 B[(BS + 9 + j) * LN + l] = tq[j]
-        flag = B[(BO + O_STICKY) * LN + l]
-        B[(BO + O_STICKY) * LN + l] = 1.0 if bad else flag
+        _flag_lane(B, l, bad | big)
     for l in range(LN):
         qd = _v3(B, BT + n, n, l)
         tau = _v3(B, BO + O_TAU, n, l)
         cp, sp = _v3(B, BS, 3, l), _v3(B, BS + 3, 3, l)
         cph = _v3(B, BS + 6, 3, l) if grav_on else (0.0, 0.0, 0.0)
         tq = _v3(B, BS + 9, 3, l) if fric_on else (0.0, 0.0, 0.0)
-        acc = _plant(n, grav_on, fric_on, _theta(B, l), B[(BI + R_GRAV) * LN + l], cp, sp, cph, qd, tq, tau)
-        bad = False
-        for i in range(n):
-            bad = bad | _emit(n, final, B, l, i, qd[i], st)
-            bad = bad | _emit(n, final, B, l, n + i, acc[i], st)
-        flag = B[(BO + O_STICKY) * LN + l]
-        B[(BO + O_STICKY) * LN + l] = 1.0 if bad else flag
+        _flag_lane(B, l, _lane_plant(n, grav_on, fric_on, final, B, l, qd, tau, cp, sp, cph, tq, st))
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -197,7 +207,7 @@ def _stage_model_based(n, kind, grav_on, fric_on, final, B, first, c, dt6):
             else:
                 s = B[(BI + R_G + i) * LN + l] * e[i] + B[(BI + R_G + 2 * n + i) * LN + l] * (rd[i] - qd[i]) + hc[i]
             tau = _put(tau, i, s)
-        _lane_finish(n, ct, grav_on, fric_on, final, B, l, q, qd, r, e, tau, cp, sp, cph, tq, big, False, st)
+        _lane_finish(n, ct, grav_on, fric_on, final, B, l, q, qd, r, e, tau, cp, sp, cph, tq, big, st)
 
 
 def _stage(n, kind, robust, grav_on, fric_on, final, B, first, c, dt6):
